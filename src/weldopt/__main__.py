@@ -1,0 +1,7 @@
+"""``python -m weldopt``."""
+
+import sys
+
+from weldopt.cli import main
+
+sys.exit(main())

@@ -1,0 +1,85 @@
+"""``weldopt jacobian-check``: analytic versus numeric Jacobian at random configurations."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import add_robot_argument, console, progress
+
+
+def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentParser:
+    """Register the subcommand."""
+    p = sub.add_parser(
+        name,
+        help="compare the analytic and numeric Jacobians (error vs finite-difference step)",
+        description="Compare the analytic Jacobian (Pinocchio + Euler ZYX rates) with the course's "
+        "central differences at random configurations; sweep the step from 1e-2 to 1e-10.",
+    )
+    add_robot_argument(p)
+    p.add_argument("--samples", type=int, default=200, help="random configurations (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--step", type=float, default=1e-6, help="step of the main comparison [rad]")
+    p.add_argument("--frame", choices=("flange", "tcp"), default="flange")
+    p.add_argument("--plot", metavar="FILE.png", help="write the error-vs-step curve")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the check and print the figures."""
+    import numpy as np
+    from rich.table import Table
+
+    from weldopt import load_robot
+    from weldopt.errors import InputError
+    from weldopt.jacobian_check import EULER_NEAR_COS, SINGULAR_DET, check_jacobians
+
+    if args.samples < 1:
+        raise InputError(f"--samples must be >= 1, got {args.samples}")
+    if not args.step > 0:
+        raise InputError(f"--step must be > 0, got {args.step}")
+    robot = load_robot(args.robot)
+    out = console()
+    with progress(f"Jacobians at {args.samples} configurations", args.samples) as advance:
+        check = check_jacobians(
+            robot, args.samples, np.random.default_rng(args.seed), step=args.step,
+            frame=args.frame, on_sample=advance,
+        )
+    reg = check.regular
+    out.print(f"[bold]{robot.name}[/]: analytic vs numeric Jacobian dX/dq, X = (p, alpha, beta, gamma), frame {args.frame}")
+    out.print(
+        f"  {check.q.shape[0]} configurations, {int(reg.sum())} regular; "
+        f"{int(check.near_singular.sum())} near a robot singularity (|det J| < {SINGULAR_DET:g} m^3), "
+        f"{int(check.near_euler.sum())} near the Euler singularity (cos beta < {EULER_NEAR_COS:g})"
+    )
+    if not reg.any():
+        out.print("[red]no regular configuration to compare[/]")
+        return 1
+    err = check.error[reg]
+    out.print(f"  step {check.step:.0e}: max error {err.max():.3e}, median {np.median(err):.3e}")
+    t = Table(title="error vs step (regular configurations)")
+    for c in ("step [rad]", "median", "max"):
+        t.add_column(c, justify="right")
+    med, mx = check.sweep_median, np.max(check.sweep[reg], axis=0)
+    for h, a, b in zip(check.steps, med, mx):
+        mark = " <- best" if h == check.best_step else ""
+        t.add_row(f"{h:.0e}", f"{a:.2e}{mark}", f"{b:.2e}")
+    out.print(t)
+    best = int(np.argmin(med))
+    out.print(f"  best step {check.best_step:.0e}: median error {med[best]:.2e}, max {mx[best]:.2e}")
+    flagged = np.flatnonzero(~reg)
+    for k in flagged[:10]:
+        why = []
+        if check.near_singular[k]:
+            why.append(f"|det J| = {abs(check.det[k]):.1e}")
+        if check.near_euler[k]:
+            why.append(f"cos beta = {check.cos_beta[k]:.1e}")
+        e = check.error[k]
+        es = "n/a (Euler singular)" if not np.isfinite(e) else f"{e:.2e}"
+        out.print(f"  flagged #{k}: q = {np.round(check.q[k], 3).tolist()} ({', '.join(why)}), error {es}")
+    if flagged.size > 10:
+        out.print(f"  ... and {flagged.size - 10} more flagged configurations")
+    if args.plot:
+        from weldopt.plots import plot_jacobian_check
+
+        out.print(f"  plot: {plot_jacobian_check(check, args.plot)}")
+    return 0

@@ -1,0 +1,453 @@
+"""The robot: modified-DH rows, limits, inertias and tool, with a Pinocchio model built from them.
+
+Frames: ``T_0_6`` is the pose of the flange (frame 6 of the DH table) in the base frame 0;
+``T_0_tcp = T_0_6 @ T_6_tcp`` is the torch tip (TCP). Jacobians put the linear rows first.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import InputError, RobotFileError
+from .mdh import MDHRow, as_rows, fk_mdh
+from .rotations import euler_zyx_array, euler_zyx_rate_matrix, check_rotation, wrap_angle
+
+if TYPE_CHECKING:
+    import pinocchio
+
+__all__ = [
+    "JointLimits",
+    "LinkInertia",
+    "Robot",
+    "DEFAULT_LIMITS",
+    "FRAMES",
+]
+
+FRAMES = ("flange", "tcp")
+"""Frame names accepted by :meth:`Robot.fk` and the Jacobians (``"6"`` is an alias of flange)."""
+
+DEFAULT_LIMITS = {
+    "velocity": 2.0,
+    "acceleration": 10.0,
+    "jerk": 100.0,
+    "effort": 100.0,
+}
+"""Generic limits used when a robot is built without them: [rad/s], [rad/s^2], [rad/s^3], [N m].
+Positions default to ``[-pi, pi]``."""
+
+
+def _frozen(a: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    arr = np.array(a, dtype=float)
+    if arr.shape != shape:
+        raise RobotFileError(None, name, f"expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise RobotFileError(None, name, "non-finite value")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint limits, each an array of shape ``(n,)`` in SI units.
+
+    Attributes:
+        position_lower: Lower position limit [rad].
+        position_upper: Upper position limit [rad].
+        velocity: Velocity limit, symmetric [rad/s].
+        acceleration: Acceleration limit, symmetric [rad/s^2].
+        jerk: Jerk limit, symmetric [rad/s^3].
+        effort: Torque limit, symmetric [N m].
+    """
+
+    position_lower: np.ndarray
+    position_upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    effort: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.position_lower)[0] if np.ndim(self.position_lower) == 1 else -1
+        if n < 1:
+            raise RobotFileError(None, "limits.position_lower", "expected a 1-D array")
+        for name in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "effort"):
+            object.__setattr__(self, name, _frozen(getattr(self, name), (n,), f"limits.{name}"))
+        for j in range(n):
+            if not self.position_lower[j] < self.position_upper[j]:
+                raise RobotFileError(
+                    None,
+                    f"joint[{j}].position",
+                    f"lower {self.position_lower[j]:g} must be < upper {self.position_upper[j]:g}",
+                )
+        for name in ("velocity", "acceleration", "jerk", "effort"):
+            arr = getattr(self, name)
+            if np.any(arr <= 0.0):
+                j = int(np.flatnonzero(arr <= 0.0)[0])
+                raise RobotFileError(None, f"joint[{j}].{name}", f"must be > 0, got {arr[j]:g}")
+
+    @classmethod
+    def default(cls, n: int = 6) -> JointLimits:
+        """Generic limits: ``[-pi, pi]`` and :data:`DEFAULT_LIMITS`."""
+        return cls(
+            position_lower=np.full(n, -math.pi),
+            position_upper=np.full(n, math.pi),
+            **{k: np.full(n, v) for k, v in DEFAULT_LIMITS.items()},
+        )
+
+    def within_position(self, q: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """Mask of configurations inside the position limits.
+
+        Args:
+            q: ``(..., n)`` joint positions [rad].
+            tol: Slack [rad].
+
+        Returns:
+            ``(...)`` boolean mask.
+        """
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.position_lower - tol) & (q <= self.position_upper + tol), axis=-1)
+
+
+@dataclass(frozen=True)
+class LinkInertia:
+    """Inertial parameters of the body moved by one joint, expressed in that joint's frame.
+
+    Attributes:
+        mass: [kg], > 0.
+        com: Centre of mass in the joint frame ``(3,)`` [m].
+        inertia: Rotational inertia about the centre of mass, axes of the joint frame,
+            ``(3, 3)`` symmetric positive definite [kg m^2].
+    """
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.eye(3) * 1e-3)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mass) and self.mass > 0.0):
+            raise RobotFileError(None, "mass", f"must be a finite number > 0, got {self.mass!r}")
+        object.__setattr__(self, "mass", float(self.mass))
+        object.__setattr__(self, "com", _frozen(self.com, (3,), "com"))
+        inertia = np.array(self.inertia, dtype=float)
+        if inertia.shape == (6,):  # Ixx, Iyy, Izz, Ixy, Ixz, Iyz
+            ixx, iyy, izz, ixy, ixz, iyz = inertia
+            inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        inertia = _frozen(inertia, (3, 3), "inertia")
+        if np.abs(inertia - inertia.T).max() > 1e-12:
+            raise RobotFileError(None, "inertia", "must be symmetric")
+        if np.linalg.eigvalsh(inertia).min() <= 0.0:
+            raise RobotFileError(None, "inertia", "must be positive definite")
+        object.__setattr__(self, "inertia", inertia)
+
+
+def _default_links(rows: Sequence[MDHRow]) -> tuple[LinkInertia, ...]:
+    """Placeholder inertias (1 kg at the joint origin) for robots built without them."""
+    return tuple(LinkInertia(1.0) for _ in rows)
+
+
+class Robot:
+    """A serial arm described by modified-DH rows, with its Pinocchio model.
+
+    Build one with :func:`weldopt.load_robot` (from a robot file or a bundled name) or with
+    :meth:`Robot.from_mdh`. The object is immutable from the outside; it owns one
+    ``pinocchio.Data`` used as a scratch buffer, so share a ``Robot`` between threads only
+    for reading its attributes.
+
+    Attributes:
+        name: Robot name.
+        rows: The MDH rows, one per joint.
+        limits: Joint limits.
+        links: Inertial parameters of each link.
+        T_6_tcp: Pose of the TCP in the flange frame, ``(4, 4)``.
+        home: Home configuration ``(n,)`` [rad].
+        gravity: Gravity in frame 0 ``(3,)`` [m/s^2].
+        joint_names: One name per joint.
+        source: The robot file, or ``None``.
+        model: The Pinocchio model (frames ``"flange"`` and ``"tcp"``).
+    """
+
+    def __init__(
+        self,
+        rows: Iterable[MDHRow | Sequence[float]],
+        *,
+        name: str = "robot",
+        limits: JointLimits | None = None,
+        links: Sequence[LinkInertia] | None = None,
+        T_6_tcp: np.ndarray | None = None,
+        home: Sequence[float] | None = None,
+        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+        joint_names: Sequence[str] | None = None,
+        source: str | Path | None = None,
+    ) -> None:
+        try:
+            self.rows = as_rows(rows)
+        except (TypeError, ValueError) as exc:
+            raise RobotFileError(source, "joint", str(exc)) from None
+        n = len(self.rows)
+        if n != 6:
+            raise RobotFileError(source, "joint", f"weldopt handles 6-joint arms, got {n} rows")
+        self.name = str(name)
+        self.source = None if source is None else str(source)
+        self.limits = limits if limits is not None else JointLimits.default(n)
+        if self.limits.velocity.shape != (n,):
+            raise RobotFileError(source, "limits", f"limits are for {self.limits.velocity.shape[0]} joints, not {n}")
+        self.links = tuple(links) if links is not None else _default_links(self.rows)
+        if len(self.links) != n:
+            raise RobotFileError(source, "links", f"expected {n} links, got {len(self.links)}")
+        T = np.eye(4) if T_6_tcp is None else np.array(T_6_tcp, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise RobotFileError(source, "tool", "T_6_tcp must be a finite (4, 4) array")
+        try:
+            check_rotation(T[:3, :3], "tool rotation")
+        except InputError as exc:
+            raise RobotFileError(source, "tool.rotation", str(exc)) from None
+        if np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-12:
+            raise RobotFileError(source, "tool", "last row of T_6_tcp must be [0, 0, 0, 1]")
+        T.setflags(write=False)
+        self.T_6_tcp = T
+        if home is None:
+            home_arr = np.clip(np.zeros(n), self.limits.position_lower, self.limits.position_upper)
+        else:
+            home_arr = np.array(home, dtype=float)
+            if home_arr.shape != (n,) or not np.all(np.isfinite(home_arr)):
+                raise RobotFileError(source, "home", f"expected {n} finite joint values [rad]")
+            if not self.limits.within_position(home_arr):
+                raise RobotFileError(source, "home", "outside the joint position limits")
+        home_arr.setflags(write=False)
+        self.home = home_arr
+        g = np.array(gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise RobotFileError(source, "gravity", "expected 3 finite values [m/s^2]")
+        g.setflags(write=False)
+        self.gravity = g
+        names = tuple(joint_names) if joint_names is not None else tuple(f"q{i + 1}" for i in range(n))
+        if len(names) != n or len(set(names)) != n:
+            raise RobotFileError(source, "joint.name", "joint names must be unique, one per joint")
+        self.joint_names = names
+        self.model = self._build_model()
+        self._data = self.model.createData()
+        self._frame_ids = {
+            "flange": self.model.getFrameId("flange"),
+            "tcp": self.model.getFrameId("tcp"),
+        }
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_mdh(cls, rows: Iterable[MDHRow | Sequence[float]], **options: Any) -> Robot:
+        """Build a robot from MDH rows.
+
+        Args:
+            rows: Six :class:`MDHRow` or ``(alpha, d, theta_offset, r)`` tuples [rad, m, rad, m],
+                in the order the transform applies them.
+            **options: ``name``, ``limits`` (:class:`JointLimits`; default
+                :meth:`JointLimits.default`), ``links`` (six :class:`LinkInertia`), ``T_6_tcp``
+                ``(4, 4)``, ``home`` ``(6,)``, ``gravity`` ``(3,)``, ``joint_names``.
+
+        Returns:
+            The robot.
+
+        Raises:
+            RobotFileError: A row, limit or option is malformed (the field is named).
+        """
+        return cls(rows, **options)
+
+    def with_tool(self, T_6_tcp: np.ndarray) -> Robot:
+        """A copy of this robot with another TCP, ``T_6_tcp`` ``(4, 4)``."""
+        return Robot(
+            self.rows,
+            name=self.name,
+            limits=self.limits,
+            links=self.links,
+            T_6_tcp=T_6_tcp,
+            home=self.home,
+            gravity=self.gravity,
+            joint_names=self.joint_names,
+            source=self.source,
+        )
+
+    def _build_model(self) -> pinocchio.Model:
+        import pinocchio as pin
+
+        model = pin.Model()
+        model.name = self.name
+        model.gravity = pin.Motion(np.asarray(self.gravity), np.zeros(3))
+        parent = 0
+        lim = self.limits
+        for i, (row, link) in enumerate(zip(self.rows, self.links)):
+            ca, sa = math.cos(row.alpha), math.sin(row.alpha)
+            co, so = math.cos(row.theta_offset), math.sin(row.theta_offset)
+            R_x = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+            R_z = np.array([[co, -so, 0.0], [so, co, 0.0], [0.0, 0.0, 1.0]])
+            # rotX(alpha) transX(d) rotZ(offset) transZ(r), then the revolute-Z joint.
+            placement = pin.SE3(R_x @ R_z, np.array([row.d, 0.0, 0.0]) + R_x @ [0.0, 0.0, row.r])
+            jid = model.addJoint(
+                parent,
+                pin.JointModelRZ(),
+                placement,
+                self.joint_names[i],
+                np.array([lim.effort[i]]),
+                np.array([lim.velocity[i]]),
+                np.array([lim.position_lower[i]]),
+                np.array([lim.position_upper[i]]),
+            )
+            model.appendBodyToJoint(jid, pin.Inertia(link.mass, np.asarray(link.com), np.asarray(link.inertia)), pin.SE3.Identity())
+            fid = model.addJointFrame(jid)
+            model.addBodyFrame(f"link{i + 1}", jid, pin.SE3.Identity(), fid)
+            parent = jid
+        flange = model.addFrame(
+            pin.Frame("flange", parent, model.getFrameId(f"link{len(self.rows)}"), pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+        )
+        T = self.T_6_tcp
+        model.addFrame(pin.Frame("tcp", parent, flange, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), pin.FrameType.OP_FRAME))
+        return model
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def nq(self) -> int:
+        """Number of joints."""
+        return len(self.rows)
+
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio frame id of ``"flange"`` (alias ``"6"``) or ``"tcp"``."""
+        key = "flange" if frame == "6" else frame
+        try:
+            return self._frame_ids[key]
+        except KeyError:
+            raise InputError(f"unknown frame {frame!r}; choose one of {', '.join(FRAMES)}") from None
+
+    def _q(self, q: object, name: str = "q") -> np.ndarray:
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} must be numeric, got {q!r}") from None
+        if arr.shape[-1:] != (self.nq,) or arr.ndim > 2:
+            raise InputError(f"{name} must have shape ({self.nq},) or (N, {self.nq}), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} has non-finite entries")
+        return arr
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, q: object, frame: str = "flange") -> np.ndarray:
+        """Forward kinematics with Pinocchio.
+
+        Args:
+            q: ``(6,)`` or ``(N, 6)`` joint positions [rad].
+            frame: ``"flange"`` for ``T_0_6`` or ``"tcp"`` for ``T_0_tcp``.
+
+        Returns:
+            ``(4, 4)`` or ``(N, 4, 4)`` homogeneous transforms.
+        """
+        import pinocchio as pin
+
+        qa = self._q(q)
+        fid = self.frame_id(frame)
+        model, data = self.model, self._data
+        if qa.ndim == 1:
+            pin.framesForwardKinematics(model, data, qa)
+            return data.oMf[fid].homogeneous
+        out = np.empty((qa.shape[0], 4, 4))
+        for k, qk in enumerate(qa):
+            pin.framesForwardKinematics(model, data, qk)
+            out[k] = data.oMf[fid].homogeneous
+        return out
+
+    def fk_explicit(self, q: object, frame: str = "flange") -> np.ndarray:
+        """Forward kinematics by the explicit product of the MDH matrices (vectorised numpy).
+
+        A second formulation of :meth:`fk`, independent of Pinocchio; same arguments and shapes.
+        """
+        qa = self._q(q)
+        T = fk_mdh(self.rows, qa)
+        self.frame_id(frame)  # validates the name
+        return T if frame in ("flange", "6") else T @ self.T_6_tcp
+
+    def operational(self, q: object, frame: str = "flange") -> np.ndarray:
+        """Operational coordinates ``X = (x, y, z, alpha, beta, gamma)``.
+
+        Args:
+            q: ``(6,)`` or ``(N, 6)`` joint positions [rad].
+            frame: ``"flange"`` or ``"tcp"``.
+
+        Returns:
+            ``(6,)`` or ``(N, 6)``: position [m] then Euler ZYX angles [rad].
+
+        Raises:
+            EulerSingularity: The orientation is at ``beta = +-pi/2``.
+        """
+        T = self.fk(q, frame)
+        return np.concatenate([T[..., :3, 3], euler_zyx_array(T[..., :3, :3])], axis=-1)
+
+    def geometric_jacobian(self, q: object, frame: str = "flange") -> np.ndarray:
+        """World-aligned twist Jacobian of a frame, linear rows first.
+
+        ``[v; omega] = J(q) qdot`` with ``v`` the velocity of the frame's origin and ``omega`` its
+        angular velocity, both in the axes of frame 0 (Pinocchio's ``LOCAL_WORLD_ALIGNED``).
+
+        Args:
+            q: ``(6,)`` joint positions [rad].
+            frame: ``"flange"`` or ``"tcp"``.
+
+        Returns:
+            ``(6, 6)`` array.
+        """
+        import pinocchio as pin
+
+        qa = self._q(q)
+        if qa.ndim != 1:
+            return np.stack([self.geometric_jacobian(qk, frame) for qk in qa])
+        fid = self.frame_id(frame)
+        return pin.computeFrameJacobian(self.model, self._data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
+
+    def jacobian(
+        self, q: object, method: str = "analytic", step: float = 1e-6, frame: str = "flange"
+    ) -> np.ndarray:
+        """Jacobian ``dX/dq`` of the operational coordinates ``X = (p, alpha, beta, gamma)``.
+
+        Args:
+            q: ``(6,)`` or ``(N, 6)`` joint positions [rad].
+            method: ``"analytic"``: Pinocchio's world-aligned frame Jacobian with its angular
+                rows mapped through the inverse of the Euler ZYX rate matrix;
+                ``"numeric"``: the course's central differences
+                ``J_ij = (X_i(q + step e_j) - X_i(q - step e_j)) / (2 step)``, the angle
+                differences wrapped into ``(-pi, pi]``.
+            step: Finite-difference step [rad], for ``"numeric"``.
+            frame: ``"flange"`` or ``"tcp"``.
+
+        Returns:
+            ``(6, 6)`` or ``(N, 6, 6)``.
+
+        Raises:
+            EulerSingularity: ``cos(beta)`` is below the tolerance at ``q`` (or, for the
+                numeric Jacobian, at one of the shifted configurations).
+            InputError: Unknown method, or a step that is not a positive finite number.
+        """
+        qa = self._q(q)
+        if qa.ndim == 2:
+            return np.stack([self.jacobian(qk, method, step, frame) for qk in qa])
+        if method == "analytic":
+            J = self.geometric_jacobian(qa, frame).copy()
+            T = self.fk(qa, frame)
+            alpha, beta, _ = euler_zyx_array(T[:3, :3])
+            E = euler_zyx_rate_matrix(alpha, beta)
+            J[3:] = np.linalg.solve(E, J[3:])
+            return J
+        if method == "numeric":
+            if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0.0):
+                raise InputError(f"step must be a positive finite number, got {step!r}")
+            shifts = np.eye(self.nq) * step
+            X_plus = self.operational(qa + shifts, frame)
+            X_minus = self.operational(qa - shifts, frame)
+            dX = X_plus - X_minus
+            dX[:, 3:] = wrap_angle(dX[:, 3:])
+            return (dX / (2.0 * step)).T
+        raise InputError(f"unknown Jacobian method {method!r}; choose 'analytic' or 'numeric'")
+
+    def __repr__(self) -> str:
+        src = f", source={self.source!r}" if self.source else ""
+        return f"Robot(name={self.name!r}, joints={self.nq}{src})"

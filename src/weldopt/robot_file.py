@@ -1,0 +1,161 @@
+"""Reading robot files (TOML): MDH rows, limits, link inertias, tool and home configuration.
+
+The schema is documented in ``docs/robot-file.md``. Every error is a
+:class:`~weldopt.errors.RobotFileError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ._schema import Table, angle_value, as_array, read_toml
+from .errors import InputError, RobotFileError
+from .mdh import MDHRow
+from .resources import bundled_robots, robot_path
+from .robot import DEFAULT_LIMITS, JointLimits, LinkInertia, Robot
+from .rotations import check_rotation, rotation_from_euler_zyx
+
+__all__ = ["load_robot", "read_tool"]
+
+
+def load_robot(path_or_name: str | Path) -> Robot:
+    """Load a robot from a TOML robot file, or a bundled robot by name.
+
+    Args:
+        path_or_name: A path to a ``.toml`` file, or the name of a bundled robot (``"simsys6"``).
+
+    Returns:
+        The robot, with its Pinocchio model built from the MDH rows.
+
+    Raises:
+        RobotFileError: The file is missing or malformed; the message names the file and field.
+    """
+    text = str(path_or_name)
+    path = Path(text)
+    if not path.suffix and not path.exists() and "/" not in text:
+        if text not in bundled_robots():
+            raise RobotFileError(
+                text,
+                None,
+                f"no such robot file, and not a bundled robot (bundled: {', '.join(bundled_robots()) or 'none'})",
+            )
+        path = robot_path(text)
+    data = read_toml(path, RobotFileError)
+    return _parse(Table(data, path, "", RobotFileError), path)
+
+
+def read_tool(table: Table) -> np.ndarray:
+    """Read a ``[tool]`` table into ``T_6_tcp`` ``(4, 4)``.
+
+    Keys: ``translation`` ``[x, y, z]`` [m] (default zeros) and at most one of ``rotation``
+    (a 3x3 matrix, rows) or ``euler_zyx_deg`` ``[alpha, beta, gamma]`` [deg] (default identity).
+    """
+    T = np.eye(4)
+    T[:3, 3] = table.array("translation", (3,), default=[0.0, 0.0, 0.0])
+    if table.has("rotation") and table.has("euler_zyx_deg"):
+        raise table.fail("rotation", "give either 'rotation' or 'euler_zyx_deg', not both")
+    if table.has("rotation"):
+        R = table.array("rotation", (3, 3))
+        try:
+            check_rotation(R, "rotation")
+        except InputError as exc:
+            raise table.fail("rotation", str(exc)) from None
+        T[:3, :3] = R
+    elif table.has("euler_zyx_deg"):
+        a, b, g = np.radians(table.array("euler_zyx_deg", (3,)))
+        T[:3, :3] = rotation_from_euler_zyx(a, b, g)
+    table.finish()
+    return T
+
+
+def _parse(top: Table, path: Path) -> Robot:
+    name = top.string("name", default=path.stem)
+    top.string("description", default="")
+    gravity = top.array("gravity", (3,), default=[0.0, 0.0, -9.81])
+    joints = top.tables("joint")
+    if len(joints) != 6:
+        raise top.fail("joint", f"expected 6 [[joint]] tables, got {len(joints)}")
+    rows, names, links = [], [], []
+    lim: dict[str, list[float]] = {k: [] for k in ("lower", "upper", *DEFAULT_LIMITS)}
+    for j, jt in enumerate(joints):
+        names.append(jt.string("name", default=f"q{j + 1}"))
+        jt.string("type", default="revolute", choices=("revolute",))
+        rows.append(
+            MDHRow(
+                alpha=jt.number("alpha", angle=True),
+                d=jt.number("d"),
+                theta_offset=jt.number("theta_offset", default=0.0, angle=True),
+                r=jt.number("r"),
+            )
+        )
+        raw_pos = jt.raw("position", default=None)
+        if raw_pos is None:
+            lo, hi = -np.pi, np.pi
+        else:
+            pos = as_array(
+                [_angle(jt, "position", v) for v in raw_pos] if isinstance(raw_pos, list) else raw_pos,
+                (2,),
+                lambda m: jt.fail("position", m),
+            )
+            lo, hi = pos
+            if not lo < hi:
+                raise jt.fail("position", f"lower {lo:g} must be < upper {hi:g}")
+        lim["lower"].append(lo)
+        lim["upper"].append(hi)
+        for key, default in DEFAULT_LIMITS.items():
+            lim[key].append(jt.number(key, default=default, positive=True))
+        lt = jt.sub("link", default=None)
+        if lt is None:
+            links.append(LinkInertia(1.0))
+        else:
+            mass = lt.number("mass", positive=True)
+            com = lt.array("com", (3,), default=[0.0, 0.0, 0.0])
+            inertia = lt.array("inertia", (6,))
+            lt.finish()
+            try:
+                links.append(LinkInertia(mass, com, inertia))
+            except RobotFileError as exc:
+                raise lt.fail(exc.field, exc.reason) from None
+        jt.finish()
+    tool = top.sub("tool", default=None)
+    T_6_tcp = read_tool(tool) if tool is not None else None
+    home = top.raw("home", default=None)
+    home_arr = None
+    if home is not None:
+        home_arr = as_array(
+            [_angle(top, "home", v) for v in home] if isinstance(home, list) else home,
+            (6,),
+            lambda m: top.fail("home", m),
+        )
+    top.finish()
+    limits = JointLimits(
+        position_lower=np.array(lim["lower"]),
+        position_upper=np.array(lim["upper"]),
+        velocity=np.array(lim["velocity"]),
+        acceleration=np.array(lim["acceleration"]),
+        jerk=np.array(lim["jerk"]),
+        effort=np.array(lim["effort"]),
+    )
+    try:
+        return Robot(
+            rows,
+            name=name,
+            limits=limits,
+            links=links,
+            T_6_tcp=T_6_tcp,
+            home=home_arr,
+            gravity=gravity,
+            joint_names=names,
+            source=path,
+        )
+    except RobotFileError as exc:
+        raise RobotFileError(path, exc.field, exc.reason) from None
+
+
+def _angle(table: Table, key: str, value: object) -> float:
+    try:
+        return angle_value(value)
+    except ValueError as exc:
+        raise table.fail(key, str(exc)) from None
