@@ -448,6 +448,35 @@ class Robot:
             return (dX / (2.0 * step)).T
         raise InputError(f"unknown Jacobian method {method!r}; choose 'analytic' or 'numeric'")
 
+    # ------------------------------------------------------------------ inverse kinematics
+    # Thin delegates: the algorithms live in weldopt.ik (closed form and iterative).
+    def ik(self, T: object, q_ref: object = None, branch: str | None = None) -> Any:
+        """Closed-form inverse kinematics of ``T_0_6`` (all 8 branches, or one).
+
+        See :func:`weldopt.ik.solve_ik` for arguments, the branch order and the special cases.
+        """
+        from .ik import solve_ik
+
+        return solve_ik(self, T, q_ref=q_ref, branch=branch)
+
+    def ik_batch(self, T: object, q_ref: object = None) -> Any:
+        """Vectorised closed-form IK of ``(N, 4, 4)`` poses; see :func:`weldopt.ik.solve_ik_batch`."""
+        from .ik import solve_ik_batch
+
+        return solve_ik_batch(self, T, q_ref=q_ref)
+
+    def ik_nearest(self, T: object, q_ref: object, weights: object = None) -> Any:
+        """The closed-form solution nearest to ``q_ref``; see :func:`weldopt.ik.ik_nearest`."""
+        from .ik import ik_nearest
+
+        return ik_nearest(self, T, q_ref, weights=weights)
+
+    def ik_iterative(self, T: object, q0: object, **options: Any) -> Any:
+        """Iterative IK through the differential model; see :func:`weldopt.ik.solve_ik_iterative`."""
+        from .ik import solve_ik_iterative
+
+        return solve_ik_iterative(self, T, q0, **options)
+
     def __repr__(self) -> str:
         src = f", source={self.source!r}" if self.source else ""
         return f"Robot(name={self.name!r}, joints={self.nq}{src})"
