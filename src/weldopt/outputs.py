@@ -1,0 +1,74 @@
+"""The output folder of ``weldopt plan`` and how later commands read it back.
+
+``weldopt plan TASK --out DIR`` writes, all or nothing:
+
+- ``DIR/path.csv`` — ``s,q1..q6``: the joint path along the seam (s [m], q [rad]);
+- ``DIR/trajectory.csv`` — ``t,q1..q6,...``: the timed trajectory (:mod:`weldopt.trajectory`);
+- ``DIR/report.json`` — status, errors, branch report, timing and limit ratios, and
+  ``task_file`` (absolute path of the task), which ``view`` and ``simulate`` reload.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+
+__all__ = ["PlanDir", "load_plan_dir", "has_plan", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
+
+PATH_CSV = "path.csv"
+TRAJECTORY_CSV = "trajectory.csv"
+REPORT_JSON = "report.json"
+SIMULATION_CSV = "simulation.csv"
+
+
+@dataclass(frozen=True)
+class PlanDir:
+    """A plan output folder read back.
+
+    Attributes:
+        path: The folder.
+        report: The parsed ``report.json``.
+        task: The task it was planned from (:class:`weldopt.task.Task`).
+        trajectory: The timed trajectory (:class:`weldopt.trajectory.Trajectory`).
+    """
+
+    path: Path
+    report: dict[str, Any]
+    task: Any
+    trajectory: Any
+
+
+def has_plan(folder: str | Path) -> bool:
+    """Whether ``folder`` holds a complete plan (report and trajectory)."""
+    folder = Path(folder)
+    return (folder / REPORT_JSON).is_file() and (folder / TRAJECTORY_CSV).is_file()
+
+
+def load_plan_dir(folder: str | Path) -> PlanDir:
+    """Read a plan output folder: report, task (reloaded from ``task_file``) and trajectory.
+
+    Raises:
+        InputError: The folder is not a complete, successful plan, or its task file is gone.
+    """
+    from .task import load_task
+    from .trajectory import Trajectory
+
+    folder = Path(folder)
+    if not has_plan(folder):
+        raise InputError(f"{folder}: not a plan folder (needs {REPORT_JSON} and {TRAJECTORY_CSV}; run 'weldopt plan --out {folder}')")
+    report = json.loads((folder / REPORT_JSON).read_text())
+    if report.get("status") != "ok":
+        raise InputError(f"{folder}/{REPORT_JSON}: the plan's status is {report.get('status')!r}, not 'ok'")
+    task_file = report.get("task_file")
+    if not task_file or not Path(task_file).is_file():
+        raise InputError(f"{folder}/{REPORT_JSON}: task_file {task_file!r} is missing; re-run 'weldopt plan'")
+    return PlanDir(
+        path=folder,
+        report=report,
+        task=load_task(task_file),
+        trajectory=Trajectory.read_csv(folder / TRAJECTORY_CSV),
+    )

@@ -1,0 +1,488 @@
+"""Task files (TOML): the seam, the torch, the workpiece, and the options of every stage.
+
+The schema is documented in ``docs/task-file.md``. Every key is checked and unknown keys are
+rejected; each error is a :class:`~weldopt.errors.TaskFileError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._schema import Table, read_toml
+from .errors import InputError, RobotFileError, TaskFileError
+from .resources import example_path
+from .robot import Robot
+from .robot_file import load_robot, read_tool
+from .rotations import check_rotation
+from .seam import Arc, Line, Seam, SeamSamples, discretize
+
+__all__ = [
+    "Task",
+    "Workpiece",
+    "PlaneMotion",
+    "OptimizeOptions",
+    "TimingOptions",
+    "ContactOptions",
+    "SimulationOptions",
+    "load_task",
+    "ORIENTATION_MODES",
+    "CONTACT_LAWS",
+    "MOTION_KINDS",
+]
+
+ORIENTATION_MODES = ("fixed", "tool_axis")
+CONTACT_LAWS = ("linear", "nonlinear")
+MOTION_KINDS = ("constant", "ramp", "sine", "table")
+
+
+@dataclass(frozen=True)
+class PlaneMotion:
+    """Offset of the workpiece plane along its normal as a function of time.
+
+    ``offset(t)`` [m] is added to the plane's point along its normal (positive: towards the
+    torch side). Kinds:
+
+    - ``constant``: ``value``;
+    - ``ramp``: ``start`` until ``t0``, linear to ``end`` at ``t1``, then ``end``;
+    - ``sine``: ``mean + amplitude * sin(2 pi frequency t + phase)``;
+    - ``table``: piecewise-linear through ``points`` ``(K, 2)`` of ``(t, offset)``, held at the ends.
+
+    Attributes:
+        kind: One of :data:`MOTION_KINDS`.
+        params: The kind's parameters (floats; ``points`` as a ``(K, 2)`` array).
+    """
+
+    kind: str = "constant"
+    params: dict = field(default_factory=lambda: {"value": 0.0})
+
+    def offset(self, t: np.ndarray | float) -> np.ndarray:
+        """Plane offset [m] at times ``t`` [s] (same shape as ``t``)."""
+        t = np.asarray(t, dtype=float)
+        p = self.params
+        if self.kind == "constant":
+            return np.full_like(t, p["value"])
+        if self.kind == "ramp":
+            t0, t1 = p["t0"], p["t1"]
+            u = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+            return p["start"] + u * (p["end"] - p["start"])
+        if self.kind == "sine":
+            return p["mean"] + p["amplitude"] * np.sin(2 * math.pi * p["frequency"] * t + p["phase"])
+        pts = p["points"]
+        return np.interp(t, pts[:, 0], pts[:, 1])
+
+    def rate(self, t: np.ndarray | float) -> np.ndarray:
+        """Time derivative of the offset [m/s] (one-sided at the kinks of ramps and tables)."""
+        t = np.asarray(t, dtype=float)
+        p = self.params
+        if self.kind == "constant":
+            return np.zeros_like(t)
+        if self.kind == "ramp":
+            inside = (t >= p["t0"]) & (t < p["t1"])
+            return np.where(inside, (p["end"] - p["start"]) / (p["t1"] - p["t0"]), 0.0)
+        if self.kind == "sine":
+            w = 2 * math.pi * p["frequency"]
+            return p["amplitude"] * w * np.cos(w * t + p["phase"])
+        pts = p["points"]
+        slopes = np.diff(pts[:, 1]) / np.diff(pts[:, 0])
+        k = np.searchsorted(pts[:, 0], t, side="right") - 1
+        inside = (k >= 0) & (k < len(slopes))
+        return np.where(inside, slopes[np.clip(k, 0, len(slopes) - 1)], 0.0)
+
+
+@dataclass(frozen=True)
+class Workpiece:
+    """The workpiece plate: a plane through ``point`` with unit ``normal`` towards the torch side.
+
+    Attributes:
+        point: ``(3,)`` a point of the plate surface, frame 0 [m].
+        normal: ``(3,)`` unit normal pointing out of the plate, towards the torch.
+        size: ``(2,)`` width and height of the drawn plate [m].
+        thickness: Plate thickness [m] (drawn behind the surface).
+        motion: Offset of the plane along its normal over time (simulation and viewer).
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    size: np.ndarray = field(default_factory=lambda: np.array([0.6, 0.4]))
+    thickness: float = 0.01
+    motion: PlaneMotion = field(default_factory=PlaneMotion)
+
+    def signed_distance(self, p: np.ndarray, t: np.ndarray | float = 0.0) -> np.ndarray:
+        """Signed distance of points ``p`` ``(..., 3)`` to the plane at time ``t`` [m] (> 0: torch side)."""
+        return (np.asarray(p) - self.point) @ self.normal - self.motion.offset(t)
+
+
+@dataclass(frozen=True)
+class OptimizeOptions:
+    """The ``[optimize]`` table: the seam NLP.
+
+    Attributes:
+        orientation: ``"fixed"`` (the whole ``R_0_tcp`` held) or ``"tool_axis"`` (only the torch
+            axis ``z_tcp`` held, the roll about it free).
+        branch: ``"auto"`` (best usable branch) or a branch label of :data:`weldopt.ik.BRANCHES`.
+        smoothness_weight: Weight of the squared joint increments between samples.
+        seed_weight: Weight of the pull towards the seed from the analytic branch.
+        work_angle_window_deg: Half-width of the allowed work-angle window [deg] (``tool_axis``).
+        travel_angle_window_deg: Half-width of the allowed travel-angle window [deg] (``tool_axis``).
+        tol: IPOPT tolerance.
+        max_iter: IPOPT iteration limit.
+        position_tol: Position error accepted after the solve [m].
+        orientation_tol: Orientation error accepted after the solve [rad].
+    """
+
+    orientation: str = "fixed"
+    branch: str = "auto"
+    smoothness_weight: float = 1.0
+    seed_weight: float = 1e-3
+    work_angle_window_deg: float = 0.0
+    travel_angle_window_deg: float = 0.0
+    tol: float = 1e-10
+    max_iter: int = 200
+    position_tol: float = 1e-6
+    orientation_tol: float = 1e-6
+
+
+@dataclass(frozen=True)
+class TimingOptions:
+    """The ``[timing]`` table: time law and approach/retract moves.
+
+    Attributes:
+        dt: Sampling period of the trajectory [s].
+        standoff: Distance back along the torch axis of the approach/retract point [m].
+        approach_speed: Top speed of the straight move onto the seam and off it [m/s].
+        dwell_start: Dwell at the seam start with the arc on, before moving [s].
+        dwell_end: Crater-fill dwell at the seam end, arc on [s].
+        corners: ``"stop"``: the torch comes to rest at each polyline corner.
+        home: ``(6,)`` start and end configuration [rad], or ``None`` for the robot's home.
+    """
+
+    dt: float = 0.004
+    standoff: float = 0.05
+    approach_speed: float = 0.05
+    dwell_start: float = 0.0
+    dwell_end: float = 0.0
+    corners: str = "stop"
+    home: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ContactOptions:
+    """The ``[contact]`` table: torch-tip / plane contact law.
+
+    Attributes:
+        law: ``"linear"`` or ``"nonlinear"``.
+        k: Stiffness [N/m].
+        b: Damping [N s/m].
+        exponent: Penetration exponent ``e`` (nonlinear law).
+        x_full: Penetration for full damping [m] (nonlinear law).
+    """
+
+    law: str = "linear"
+    k: float = 1e5
+    b: float = 500.0
+    exponent: float = 1.5
+    x_full: float = 1e-4
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """The ``[simulation]`` table: closed-loop forward dynamics.
+
+    Attributes:
+        dt: Integration step [s].
+        integrator: ``"semi-implicit-euler"``.
+        kp: ``(6,)`` proportional gains of the computed-torque controller [1/s^2].
+        kd: ``(6,)`` derivative gains [1/s].
+    """
+
+    dt: float = 0.001
+    integrator: str = "semi-implicit-euler"
+    kp: np.ndarray = field(default_factory=lambda: np.full(6, 400.0))
+    kd: np.ndarray = field(default_factory=lambda: np.full(6, 40.0))
+
+
+@dataclass(frozen=True)
+class Task:
+    """A welding task.
+
+    Attributes:
+        path: The task file, or ``None``.
+        robot: The robot, with the task's ``[tool]`` applied when given.
+        seam: The seam geometry.
+        orientation: ``(3, 3)`` torch orientation ``R_0_tcp`` held along the seam.
+        speed: Travel speed [m/s].
+        step: Discretisation step [m].
+        workpiece: The workpiece plate.
+        optimize: NLP options.
+        timing: Time-law options.
+        contact: Contact law (``None`` when the task has no ``[contact]`` table).
+        simulation: Simulation options.
+    """
+
+    path: Path | None
+    robot: Robot
+    seam: Seam
+    orientation: np.ndarray
+    speed: float
+    step: float
+    workpiece: Workpiece
+    optimize: OptimizeOptions = field(default_factory=OptimizeOptions)
+    timing: TimingOptions = field(default_factory=TimingOptions)
+    contact: ContactOptions | None = None
+    simulation: SimulationOptions = field(default_factory=SimulationOptions)
+
+    def samples(self) -> SeamSamples:
+        """The discretised seam (:func:`weldopt.seam.discretize`)."""
+        return discretize(self.seam, self.orientation, self.step)
+
+    @property
+    def frame(self) -> str:
+        """The robot frame the seam is given for: ``"tcp"`` (identical to the flange without a tool)."""
+        return "tcp"
+
+
+def load_task(path: str | Path | None = None) -> Task:
+    """Read and validate a task file.
+
+    Args:
+        path: The TOML file; ``None`` for the bundled example (``examples/seam_line.toml``).
+
+    Returns:
+        The task.
+
+    Raises:
+        TaskFileError: The file is missing or malformed; the message names the file and field.
+    """
+    path = example_path() if path is None else Path(path)
+    data = read_toml(path, TaskFileError)
+    top = Table(data, path, "", TaskFileError)
+    robot = _robot(top, path)
+    top.string("name", default="")
+    top.string("description", default="")
+    seam_t = top.sub("seam")
+    seam = _seam(seam_t)
+    R = seam_t.array("orientation", (3, 3))
+    try:
+        check_rotation(R, "orientation")
+    except InputError as exc:
+        raise seam_t.fail("orientation", str(exc)) from None
+    speed = seam_t.number("speed", positive=True)
+    step = seam_t.number("step", positive=True)
+    seam_t.finish()
+    tool = top.sub("tool", default=None)
+    if tool is not None:
+        robot = robot.with_tool(read_tool(tool))
+    workpiece = _workpiece(top.sub("workpiece", default=None), seam, R)
+    optimize = _optimize(top.sub("optimize", default=None))
+    timing = _timing(top.sub("timing", default=None), robot)
+    contact = _contact(top.sub("contact", default=None))
+    simulation = _simulation(top.sub("simulation", default=None))
+    top.finish()
+    return Task(
+        path=path,
+        robot=robot,
+        seam=seam,
+        orientation=R,
+        speed=speed,
+        step=step,
+        workpiece=workpiece,
+        optimize=optimize,
+        timing=timing,
+        contact=contact,
+        simulation=simulation,
+    )
+
+
+def _robot(top: Table, path: Path) -> Robot:
+    ref = top.string("robot")
+    candidate = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
+    try:
+        return load_robot(candidate if candidate.suffix or candidate.exists() else ref)
+    except RobotFileError as exc:
+        raise top.fail("robot", str(exc)) from None
+
+
+def _seam(t: Table) -> Seam:
+    has_points, has_segments = t.has("points"), t.has("segment")
+    if has_points == has_segments:
+        raise t.fail(None, "give either 'points' (a polyline) or 'start' with [[seam.segment]] tables")
+    try:
+        if has_points:
+            pts = t.array("points", (None, 3))
+            if pts.shape[0] < 2:
+                raise t.fail("points", f"a seam needs at least two points, got {pts.shape[0]}")
+            for i in range(1, len(pts)):
+                if np.linalg.norm(pts[i] - pts[i - 1]) < 1e-6:
+                    raise t.fail(f"points[{i}]", "repeats the previous point")
+            return Seam.polyline(pts)
+        start = t.array("start", (3,))
+        segments: list[Line | Arc] = []
+        for st in t.tables("segment"):
+            kind = st.string("type", choices=("line", "arc"))
+            end = st.array("to", (3,))
+            try:
+                if kind == "line":
+                    segments.append(Line(start, end))
+                else:
+                    segments.append(Arc(start, st.array("via", (3,)), end))
+            except InputError as exc:
+                raise st.fail(None, str(exc)) from None
+            st.finish()
+            start = end
+        if not segments:
+            raise t.fail("segment", "at least one segment is needed")
+        return Seam(tuple(segments))
+    except InputError as exc:
+        raise t.fail(None, str(exc)) from None
+
+
+def _unit(t: Table, key: str, default: object = None) -> np.ndarray:
+    v = t.array(key, (3,), default=default)
+    n = float(np.linalg.norm(v))
+    if abs(n - 1.0) > 1e-6:
+        raise t.fail(key, f"must be a unit vector, |{key}| = {n:.6g}")
+    return v / n
+
+
+def _motion(t: Table | None) -> PlaneMotion:
+    if t is None:
+        return PlaneMotion()
+    kind = t.string("type", choices=MOTION_KINDS)
+    if kind == "constant":
+        params = {"value": t.number("value")}
+    elif kind == "ramp":
+        params = {k: t.number(k) for k in ("start", "end", "t0", "t1")}
+        if not params["t1"] > params["t0"]:
+            raise t.fail("t1", f"must be > t0 ({params['t0']:g}), got {params['t1']:g}")
+    elif kind == "sine":
+        params = {
+            "mean": t.number("mean", default=0.0),
+            "amplitude": t.number("amplitude"),
+            "frequency": t.number("frequency", positive=True),
+            "phase": t.number("phase", default=0.0, angle=True),
+        }
+    else:
+        pts = t.array("points", (None, 2))
+        if pts.shape[0] < 2:
+            raise t.fail("points", "a table needs at least two (t, offset) points")
+        if np.any(np.diff(pts[:, 0]) <= 0):
+            raise t.fail("points", "times must be strictly increasing")
+        params = {"points": pts}
+    t.finish()
+    return PlaneMotion(kind, params)
+
+
+def _workpiece(t: Table | None, seam: Seam, R: np.ndarray) -> Workpiece:
+    default_point = seam.waypoints[0]
+    default_normal = -R[:, 2]  # the plate faces the torch: normal against the torch axis
+    if t is None:
+        return Workpiece(point=default_point, normal=default_normal)
+    wp = Workpiece(
+        point=t.array("point", (3,), default=default_point),
+        normal=_unit(t, "normal", default=default_normal),
+        size=t.array("size", (2,), default=[0.6, 0.4]),
+        thickness=t.number("thickness", default=0.01, positive=True),
+        motion=_motion(t.sub("motion", default=None)),
+    )
+    if np.any(wp.size <= 0):
+        raise t.fail("size", "width and height must be > 0")
+    t.finish()
+    return wp
+
+
+def _optimize(t: Table | None) -> OptimizeOptions:
+    if t is None:
+        return OptimizeOptions()
+    d = OptimizeOptions()
+    branch = t.string("branch", default=d.branch)
+    if branch != "auto":
+        from .ik import BRANCHES
+
+        if branch not in BRANCHES:
+            raise t.fail("branch", f"must be 'auto' or one of {', '.join(map(repr, BRANCHES))}; got {branch!r}")
+    max_iter = t.raw("max_iter", default=d.max_iter)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+        raise t.fail("max_iter", f"must be a positive integer, got {max_iter!r}")
+    o = OptimizeOptions(
+        orientation=t.string("orientation", default=d.orientation, choices=ORIENTATION_MODES),
+        branch=branch,
+        smoothness_weight=t.number("smoothness_weight", default=d.smoothness_weight, nonnegative=True),
+        seed_weight=t.number("seed_weight", default=d.seed_weight, nonnegative=True),
+        work_angle_window_deg=t.number("work_angle_window_deg", default=0.0, nonnegative=True),
+        travel_angle_window_deg=t.number("travel_angle_window_deg", default=0.0, nonnegative=True),
+        tol=t.number("tol", default=d.tol, positive=True),
+        max_iter=max_iter,
+        position_tol=t.number("position_tol", default=d.position_tol, positive=True),
+        orientation_tol=t.number("orientation_tol", default=d.orientation_tol, positive=True),
+    )
+    if o.orientation == "fixed" and (o.work_angle_window_deg or o.travel_angle_window_deg):
+        raise t.fail("orientation", "torch-angle windows need orientation = 'tool_axis'")
+    if max(o.work_angle_window_deg, o.travel_angle_window_deg) >= 45.0:
+        raise t.fail("work_angle_window_deg", "angle windows must be below 45 degrees")
+    t.finish()
+    return o
+
+
+def _timing(t: Table | None, robot: Robot) -> TimingOptions:
+    if t is None:
+        return TimingOptions()
+    d = TimingOptions()
+    home = t.array("home", (6,), default=None)
+    if home is not None and not robot.limits.within_position(home):
+        raise t.fail("home", "outside the robot's joint position limits")
+    o = TimingOptions(
+        dt=t.number("dt", default=d.dt, positive=True),
+        standoff=t.number("standoff", default=d.standoff, positive=True),
+        approach_speed=t.number("approach_speed", default=d.approach_speed, positive=True),
+        dwell_start=t.number("dwell_start", default=0.0, nonnegative=True),
+        dwell_end=t.number("dwell_end", default=0.0, nonnegative=True),
+        corners=t.string("corners", default=d.corners, choices=("stop",)),
+        home=home,
+    )
+    if o.dt > 0.1:
+        raise t.fail("dt", f"must be at most 0.1 s, got {o.dt:g}")
+    t.finish()
+    return o
+
+
+def _contact(t: Table | None) -> ContactOptions | None:
+    if t is None:
+        return None
+    d = ContactOptions()
+    o = ContactOptions(
+        law=t.string("law", default=d.law, choices=CONTACT_LAWS),
+        k=t.number("k", default=d.k, positive=True),
+        b=t.number("b", default=d.b, nonnegative=True),
+        exponent=t.number("exponent", default=d.exponent, positive=True),
+        x_full=t.number("x_full", default=d.x_full, positive=True),
+    )
+    t.finish()
+    return o
+
+
+def _simulation(t: Table | None) -> SimulationOptions:
+    if t is None:
+        return SimulationOptions()
+    d = SimulationOptions()
+
+    def gains(key: str, default: np.ndarray) -> np.ndarray:
+        raw = t.raw(key, default=None)
+        if raw is None:
+            return default
+        g = np.full(6, t.number(key)) if isinstance(raw, (int, float)) else t.array(key, (6,))
+        if np.any(g <= 0):
+            raise t.fail(key, "gains must be > 0")
+        return g
+
+    o = SimulationOptions(
+        dt=t.number("dt", default=d.dt, positive=True),
+        integrator=t.string("integrator", default=d.integrator, choices=("semi-implicit-euler",)),
+        kp=gains("kp", d.kp),
+        kd=gains("kd", d.kd),
+    )
+    t.finish()
+    return o

@@ -1,0 +1,111 @@
+"""The time-parametrised joint trajectory, sampled on one uniform grid, and its CSV form."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .io import read_csv, write_csv
+
+__all__ = ["Trajectory", "PHASES", "TRAJECTORY_HEADER"]
+
+PHASES = ("approach", "weld", "retract")
+"""Phase labels, in the order they occur."""
+
+TRAJECTORY_HEADER = (
+    ["t"]
+    + [f"q{i}" for i in range(1, 7)]
+    + [f"qd{i}" for i in range(1, 7)]
+    + [f"qdd{i}" for i in range(1, 7)]
+    + ["phase", "arc_on"]
+)
+"""Columns of ``trajectory.csv``: ``t,q1..q6`` first, then velocities, accelerations, labels."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint trajectory sampled at ``t_k = k dt``.
+
+    Attributes:
+        t: ``(K,)`` times [s], uniform, from 0.
+        q: ``(K, 6)`` joint positions [rad].
+        qd: ``(K, 6)`` joint velocities [rad/s].
+        qdd: ``(K, 6)`` joint accelerations [rad/s^2].
+        phase: ``(K,)`` phase label of each sample, one of :data:`PHASES`.
+        arc_on: ``(K,)`` True while the welding arc is on.
+        s: ``(K,)`` seam arc length reached [m] (0 before the weld, the seam length after), or
+            NaN where not on the seam.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    phase: np.ndarray
+    arc_on: np.ndarray
+    s: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        K = np.shape(self.t)[0]
+        shapes = {"t": (K,), "q": (K, 6), "qd": (K, 6), "qdd": (K, 6), "phase": (K,), "arc_on": (K,)}
+        for name, shape in shapes.items():
+            a = np.asarray(getattr(self, name))
+            if a.shape != shape:
+                raise InputError(f"Trajectory.{name} must have shape {shape}, got {a.shape}")
+        for name in ("t", "q", "qd", "qdd"):
+            a = np.array(getattr(self, name), dtype=float)
+            if not np.all(np.isfinite(a)):
+                raise InputError(f"Trajectory.{name} has non-finite values")
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        bad = set(np.unique(self.phase)) - set(PHASES)
+        if bad:
+            raise InputError(f"unknown phase labels {sorted(bad)}; expected {PHASES}")
+        object.__setattr__(self, "phase", np.asarray(self.phase, dtype=str))
+        object.__setattr__(self, "arc_on", np.asarray(self.arc_on, dtype=bool))
+        if self.s is not None:
+            object.__setattr__(self, "s", np.asarray(self.s, dtype=float))
+        if K >= 2 and np.any(np.diff(self.t) <= 0):
+            raise InputError("Trajectory.t must be strictly increasing")
+
+    @property
+    def dt(self) -> float:
+        """Sampling period [s]."""
+        return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @property
+    def duration(self) -> float:
+        """Total duration [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def phase_durations(self) -> dict[str, float]:
+        """Duration of each phase [s] (sample count times ``dt``)."""
+        return {p: float(np.count_nonzero(self.phase == p)) * self.dt for p in PHASES}
+
+    def write_csv(self, path: str | Path) -> Path:
+        """Write ``trajectory.csv`` (:data:`TRAJECTORY_HEADER`), atomically."""
+        cols = [self.t, *self.q.T, *self.qd.T, *self.qdd.T, self.phase, self.arc_on.astype(int)]
+        return write_csv(path, TRAJECTORY_HEADER, cols)
+
+    @classmethod
+    def read_csv(cls, path: str | Path) -> Trajectory:
+        """Read a ``trajectory.csv`` written by :meth:`write_csv`."""
+        c = read_csv(path)
+        missing = [h for h in TRAJECTORY_HEADER if h not in c]
+        if missing:
+            raise InputError(f"{path}: missing columns {missing}")
+        stack = lambda p: np.column_stack([c[f"{p}{i}"] for i in range(1, 7)])  # noqa: E731
+        return cls(
+            t=c["t"],
+            q=stack("q"),
+            qd=stack("qd"),
+            qdd=stack("qdd"),
+            phase=c["phase"],
+            arc_on=c["arc_on"].astype(int).astype(bool),
+        )
