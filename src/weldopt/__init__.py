@@ -21,6 +21,12 @@ from .errors import (
 from .mdh import MDHRow, fk_mdh, fk_mdh_frames, mdh_transform
 from .robot import JointLimits, LinkInertia, Robot
 from .robot_file import load_robot
+from .nlp import PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
+from .planner import SeamPlan, plan_seam
+from .seam import Arc, Line, Seam, SeamSamples, discretize
+from .seed import BranchReport, BranchSeed, seed_branches
+from .task import Task, Workpiece, load_task
+from .trajectory import Trajectory
 from .rotations import (
     euler_zyx,
     euler_zyx_rate_matrix,
@@ -52,6 +58,26 @@ __all__ = [
     "LinkInertia",
     "Robot",
     "load_robot",
+    # task and seam
+    "Task",
+    "Workpiece",
+    "load_task",
+    "Seam",
+    "Line",
+    "Arc",
+    "SeamSamples",
+    "discretize",
+    # seam path
+    "BranchSeed",
+    "BranchReport",
+    "seed_branches",
+    "SeamNLP",
+    "PathResult",
+    "build_seam_nlp",
+    "solve_seam_nlp",
+    "SeamPlan",
+    "plan_seam",
+    "Trajectory",
     # rotations
     "euler_zyx",
     "rotation_from_euler_zyx",

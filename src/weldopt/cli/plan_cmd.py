@@ -1,0 +1,101 @@
+"""``weldopt plan``: IK branches, seam NLP, time law and verification; writes the plan folder."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentParser:
+    """Register the subcommand."""
+    p = sub.add_parser(
+        name,
+        help="plan a weld: joint path along the seam, timed trajectory, report",
+        description="Plan a welding task: follow the 8 closed-form IK branches along the seam, "
+        "solve the seam NLP (CasADi/IPOPT) from the best usable branch, time it with ruckig, verify "
+        "every limit, and write path.csv, trajectory.csv and report.json (all or none).",
+    )
+    p.add_argument("task", nargs="?", help="task file (TOML); default: the bundled example")
+    p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
+    p.add_argument("--branch", metavar="LABEL", help="force an IK branch (see the branch report)")
+    p.add_argument("--all-branches", action="store_true", help="solve every usable branch, keep the best")
+    p.add_argument("--plot", action="store_true", help="also write PNG plots into the output folder")
+    p.add_argument("--view", action="store_true", help="play the result in Meshcat at the end")
+    p.add_argument("--zmq-url", help="with --view: a running meshcat-server's ZMQ URL")
+    return p
+
+
+def print_branch_report(out: object, report: object) -> None:
+    """Print the 8-branch table."""
+    from rich.table import Table
+
+    t = Table(title="IK branches along the seam")
+    for c, j in (("branch", "left"), ("usable", "center"), ("start dist [rad]", "right"),
+                 ("min limit margin", "right"), ("joint motion [rad]", "right"), ("first failure", "left")):
+        t.add_column(c, justify=j)
+    for s in report.seeds:  # type: ignore[attr-defined]
+        t.add_row(
+            s.branch,
+            "[green]yes[/]" if s.usable else "[red]no[/]",
+            f"{s.start_distance:.3f}" if s.usable else "",
+            f"{s.min_limit_margin:.1%}" if s.usable else "",
+            f"{s.motion:.3f}" if s.usable else "",
+            s.detail,
+        )
+    out.print(t)  # type: ignore[attr-defined]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan and print a summary."""
+    from weldopt.errors import WeldoptError
+    from weldopt.pipeline import run_plan
+    from weldopt.task import load_task
+
+    from ._common import console
+
+    out = console()
+    err = console(stderr=True)
+    task = load_task(args.task)
+    out.print(f"[bold]weldopt plan[/]: {task.path} ({len(task.samples())} samples, "
+              f"{task.seam.length:.3f} m at {task.speed * 1000:.1f} mm/s, robot {task.robot.name})")
+    try:
+        with err.status("planning...") as status:
+            outcome = run_plan(
+                task, args.out, branch=args.branch, all_branches=args.all_branches, plot=args.plot,
+                on_stage=lambda m: status.update(f"planning: {m}..."),
+            )
+    except WeldoptError:
+        err.print(f"[red]plan failed[/]; no plan files were left in {args.out}")
+        raise
+    seam = outcome.seam
+    print_branch_report(out, seam.branches)
+    if args.all_branches and len(seam.candidates) > 1:
+        from rich.table import Table
+
+        t = Table(title="solved branches")
+        for c in ("branch", "status", "objective", "iterations", "joint motion [rad]"):
+            t.add_column(c)
+        for r in seam.candidates:
+            mark = " <- chosen" if r is seam.path else ""
+            t.add_row(r.branch + mark, r.status, f"{r.objective:.6g}", str(r.iterations), f"{r.extras['joint_motion_rad']:.3f}")
+        out.print(t)
+    p = seam.path
+    out.print(
+        f"path: branch [bold]{p.branch}[/], IPOPT {p.ipopt_status} in {p.iterations} iterations "
+        f"(build {p.build_time_s * 1e3:.0f} ms, solve {p.solve_time_s * 1e3:.0f} ms, {p.extras['formulation']}); "
+        f"max errors {p.max_position_error_m:.1e} m, {p.max_orientation_error_rad:.1e} rad"
+    )
+    rep = outcome.report
+    timing = rep.get("timing", {})
+    if "phase_durations_s" in timing:
+        d = timing["phase_durations_s"]
+        out.print("trajectory: " + ", ".join(f"{k} {v:.2f} s" for k, v in d.items()))
+    ver = rep.get("verification", {})
+    if ver:
+        out.print(f"verification: {'[green]ok[/]' if ver.get('ok') else '[red]failed[/]'} — " + ver.get("summary", ""))
+    for f in outcome.files:
+        out.print(f"  wrote {f}")
+    if args.view:
+        from weldopt.viewer import serve_and_play
+
+        serve_and_play(task.robot, outcome.timed.trajectory, task=task, zmq_url=args.zmq_url)
+    return 0

@@ -1,0 +1,139 @@
+"""Planning the joint path along a seam: seed from the IK branches, solve the NLP, verify.
+
+:func:`plan_seam` is the library entry of ``weldopt plan``'s first stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import Infeasible, SolverFailed, Unreachable
+from .nlp import EULER_SWITCH_COS, PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
+from .seam import SeamSamples
+from .seed import BranchReport, seed_branches
+from .task import Task
+
+__all__ = ["SeamPlan", "plan_seam", "choose_formulation"]
+
+
+@dataclass(frozen=True)
+class SeamPlan:
+    """The result of :func:`plan_seam`.
+
+    Attributes:
+        path: The chosen, verified path.
+        branches: The report on all 8 IK branches.
+        candidates: Every solved branch (one entry unless ``all_branches``), the chosen included.
+        samples: The seam samples.
+    """
+
+    path: PathResult
+    branches: BranchReport
+    candidates: tuple[PathResult, ...]
+    samples: SeamSamples
+
+
+def choose_formulation(task: Task, samples: SeamSamples) -> str:
+    """``"tool_axis"`` for that mode; for a fixed orientation ``"euler_zyx"``, or
+    ``"rotation_matrix"`` when a target is within :data:`EULER_SWITCH_COS` of the Euler singularity."""
+    if task.optimize.orientation == "tool_axis":
+        return "tool_axis"
+    R = samples.R
+    cos_beta = np.hypot(R[:, 0, 0], R[:, 1, 0])
+    return "euler_zyx" if cos_beta.min() >= EULER_SWITCH_COS else "rotation_matrix"
+
+
+def _no_usable_branch(report: BranchReport, samples: SeamSamples) -> Exception:
+    lines = [f"  {s.branch}: {s.reason} — {s.detail}" for s in report.seeds]
+    unreachable = [s.first_failure for s in report.seeds if s.reason == "unreachable"]
+    if unreachable:  # reach depends on the position only: no branch gets past that sample
+        k = min(unreachable)  # type: ignore[type-var]
+        w = samples.nearest_waypoint(k)
+        wp = samples.p[samples.waypoint_sample[w]]
+        return Unreachable(
+            f"the seam is out of reach at sample {k} (s = {samples.s[k]:.4f} m, "
+            f"p = {np.round(samples.p[k], 4).tolist()} m), near waypoint {w} "
+            f"{np.round(wp, 4).tolist()}:\n" + "\n".join(lines),
+            sample=k,
+            waypoint=w,
+        )
+    first = min((s for s in report.seeds), key=lambda s: -1 if s.first_failure is None else s.first_failure)
+    k = first.first_failure or 0
+    return Infeasible(
+        "no IK branch can follow the whole seam:\n" + "\n".join(lines),
+        sample=k,
+        joint=first.joint,
+    )
+
+
+def plan_seam(
+    task: Task,
+    *,
+    branch: str | None = None,
+    all_branches: bool = False,
+    problem: SeamNLP | None = None,
+) -> SeamPlan:
+    """Plan the joint path of a task's seam.
+
+    The closed-form IK branches are followed along the samples (:func:`weldopt.seed.seed_branches`);
+    the NLP is solved from the chosen usable branch (``branch``, else the task's
+    ``optimize.branch``, else the best one by :meth:`BranchReport.best`), or from every usable
+    branch with ``all_branches`` (the lowest objective among verified results wins).
+
+    Args:
+        task: The task.
+        branch: A branch label to force.
+        all_branches: Solve every usable branch and keep the best.
+        problem: A built NLP to reuse (same robot, sample count and formulation).
+
+    Returns:
+        The plan.
+
+    Raises:
+        Unreachable: The seam leaves the workspace (the sample and waypoint are named).
+        Infeasible: No branch follows the whole seam (each branch's reason is listed), or the
+            requested branch is not usable.
+        SolverFailed: IPOPT failed or its result did not verify, for every branch tried.
+    """
+    samples = task.samples()
+    report = seed_branches(task.robot, samples, task.timing.home)
+    usable = report.usable
+    if not usable:
+        raise _no_usable_branch(report, samples)
+    wanted = branch or (task.optimize.branch if task.optimize.branch != "auto" else None)
+    if wanted is not None:
+        seed = report.get(wanted)
+        if not seed.usable:
+            raise Infeasible(f"branch {wanted!r} cannot follow the seam: {seed.reason} — {seed.detail}", sample=seed.first_failure, joint=seed.joint)
+        chosen = [seed]
+    elif all_branches:
+        chosen = list(usable)
+    else:
+        best = report.best()
+        assert best is not None
+        chosen = [best]
+    formulation = choose_formulation(task, samples)
+    if problem is None or problem.n_samples != len(samples) or problem.formulation != formulation:
+        problem = build_seam_nlp(
+            task.robot, len(samples), formulation, tol=task.optimize.tol, max_iter=task.optimize.max_iter
+        )
+    results = tuple(
+        solve_seam_nlp(
+            problem,
+            samples,
+            s.q,
+            speed=task.speed,
+            normal=task.workpiece.normal,
+            options=task.optimize,
+            branch=s.branch,
+        )
+        for s in chosen
+    )
+    ok = [r for r in results if r.ok]
+    if not ok:
+        r = results[0]
+        raise SolverFailed(f"the seam NLP from branch {r.branch!r} did not verify: {r.message}", status=r.ipopt_status, result=r)
+    best_path = min(ok, key=lambda r: r.objective)
+    return SeamPlan(path=best_path, branches=report, candidates=results, samples=samples)

@@ -1,0 +1,198 @@
+"""Seeding the seam NLP from the closed-form IK branches, with a report on every branch.
+
+For each of the 8 branches, the closed-form solution of that branch is taken at every seam
+sample and each joint is moved by multiples of 2 pi to the representative nearest the previous
+sample (the first sample: the in-range representative nearest the robot's home), so the wrist
+never jumps by 2 pi: a joint that would have to wrap to stay in range is reported at its limit. A branch
+is *usable* when every sample is reachable, inside the joint limits, away from a singularity,
+and continuous (no joint moves more than :data:`MAX_JUMP` between neighbouring samples).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .robot import Robot
+from .seam import SeamSamples
+
+__all__ = ["BranchSeed", "BranchReport", "seed_branches", "MAX_JUMP", "SINGULAR_SIN_Q5"]
+
+MAX_JUMP = 0.2
+"""Largest joint change between neighbouring samples of a continuous branch [rad]. With the
+step at most a few mm, a regular path moves each joint by milliradians per sample; a larger
+jump is a flip of the branch through a singularity or a 2 pi wrap."""
+
+_TWO_PI = 2.0 * np.pi
+
+SINGULAR_SIN_Q5 = 1e-3
+"""A sample with ``|sin q5|`` below this is reported as near the wrist singularity."""
+
+
+@dataclass(frozen=True)
+class BranchSeed:
+    """One branch followed along the seam.
+
+    Attributes:
+        branch: The branch label.
+        q: ``(N, 6)`` joint positions [rad] (NaN-free only when ``usable``; unusable rows after the
+            first failure hold the last good configuration).
+        usable: True when every sample is reachable, within limits, regular and continuous.
+        first_failure: Index of the first failing sample, or ``None``.
+        reason: ``"unreachable"``, ``"limit"``, ``"singularity"`` or ``"discontinuity"`` (or ``""``).
+        joint: 0-based joint index for ``"limit"`` and ``"discontinuity"``, else ``None``.
+        detail: A sentence explaining the failure (sample, waypoint, joint, value).
+        start_distance: Weighted joint distance from home to the first sample [rad].
+        min_limit_margin: Smallest distance to a joint position limit over the path, as a fraction
+            of that joint's range.
+        motion: Total joint motion along the path, ``sum |dq|`` [rad].
+    """
+
+    branch: str
+    q: np.ndarray
+    usable: bool
+    first_failure: int | None
+    reason: str
+    joint: int | None
+    detail: str
+    start_distance: float
+    min_limit_margin: float
+    motion: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (without the path)."""
+        return {
+            "branch": self.branch,
+            "usable": self.usable,
+            "first_failing_sample": self.first_failure,
+            "reason": self.reason,
+            "joint": None if self.joint is None else f"q{self.joint + 1}",
+            "detail": self.detail,
+            "start_distance_rad": self.start_distance,
+            "min_limit_margin": self.min_limit_margin,
+            "joint_motion_rad": self.motion,
+        }
+
+
+@dataclass(frozen=True)
+class BranchReport:
+    """All 8 branches along one seam.
+
+    Attributes:
+        seeds: One :class:`BranchSeed` per branch, in the fixed branch order.
+    """
+
+    seeds: tuple[BranchSeed, ...]
+
+    @property
+    def usable(self) -> tuple[BranchSeed, ...]:
+        """The usable branches."""
+        return tuple(s for s in self.seeds if s.usable)
+
+    def best(self) -> BranchSeed | None:
+        """The usable branch nearest home at the seam start (ties: the larger limit margin)."""
+        usable = self.usable
+        if not usable:
+            return None
+        return min(usable, key=lambda s: (round(s.start_distance, 9), -s.min_limit_margin))
+
+    def get(self, label: str) -> BranchSeed:
+        """The seed of a branch by label."""
+        for s in self.seeds:
+            if s.branch == label:
+                return s
+        raise KeyError(label)
+
+    def as_list(self) -> list[dict]:
+        """JSON-ready list, one entry per branch."""
+        return [s.as_dict() for s in self.seeds]
+
+
+def _follow(
+    robot: Robot, samples: SeamSamples, label: str, qb: np.ndarray, valid: np.ndarray, q_start: np.ndarray
+) -> BranchSeed:
+    from .ik import nearest_representative
+
+    lim = robot.limits
+    N = qb.shape[0]
+    q = np.empty((N, 6))
+    prev = q_start
+    reason, joint, detail, fail = "", None, "", None
+    for k in range(N):
+        where = f"sample {k} (s = {samples.s[k]:.4f} m, nearest waypoint {samples.nearest_waypoint(k)})"
+        if not valid[k]:
+            reason, fail, detail = "unreachable", k, f"{where}: the pose is out of reach"
+            break
+        if k == 0:  # the in-range representative nearest the start configuration
+            qk = nearest_representative(qb[k], prev, lim)
+        else:  # continuity first: the representative nearest the previous sample
+            qk = qb[k] - _TWO_PI * np.round((qb[k] - prev) / _TWO_PI)
+        outside = (qk < lim.position_lower - 1e-9) | (qk > lim.position_upper + 1e-9)
+        if outside.any():
+            j = int(np.flatnonzero(outside)[0])
+            reason, joint, fail = "limit", j, k
+            detail = (
+                f"{where}: q{j + 1} = {np.degrees(qk[j]):.1f} deg is outside "
+                f"[{np.degrees(lim.position_lower[j]):.1f}, {np.degrees(lim.position_upper[j]):.1f}] deg"
+            )
+            break
+        if abs(np.sin(qk[4])) < SINGULAR_SIN_Q5:
+            reason, fail = "singularity", k
+            detail = f"{where}: wrist singularity, q5 = {np.degrees(qk[4]):.3f} deg"
+            break
+        if k > 0:
+            jump = np.abs(qk - prev)
+            if jump.max() > MAX_JUMP:
+                j = int(np.argmax(jump))
+                reason, joint, fail = "discontinuity", j, k
+                detail = f"{where}: q{j + 1} jumps by {np.degrees(jump[j]):.1f} deg from the previous sample"
+                break
+        q[k] = qk
+        prev = qk
+    if fail is not None:
+        q[fail:] = prev
+    span = lim.position_upper - lim.position_lower
+    upto = N if fail is None else max(fail, 1)
+    margin = np.minimum(q[:upto] - lim.position_lower, lim.position_upper - q[:upto]) / span
+    return BranchSeed(
+        branch=label,
+        q=q,
+        usable=fail is None,
+        first_failure=fail,
+        reason=reason,
+        joint=joint,
+        detail=detail,
+        start_distance=float(np.linalg.norm(q[0] - q_start)) if fail != 0 else float("inf"),
+        min_limit_margin=float(margin.min()),
+        motion=float(np.abs(np.diff(q[:upto], axis=0)).sum()),
+    )
+
+
+def seed_branches(robot: Robot, samples: SeamSamples, q_start: np.ndarray | None = None) -> BranchReport:
+    """Follow each closed-form IK branch along the seam.
+
+    Args:
+        robot: The robot (its TCP is the seam's tool point).
+        samples: The seam samples; targets are ``T_0_tcp``.
+        q_start: Configuration the first sample's representatives are chosen near [rad]
+            (default: the robot's home).
+
+    Returns:
+        The report on all 8 branches.
+    """
+    from .ik import BRANCHES, solve_ik_batch
+
+    N = len(samples)
+    T = np.zeros((N, 4, 4))
+    T[:, :3, :3] = samples.R
+    T[:, :3, 3] = samples.p
+    T[:, 3, 3] = 1.0
+    T_0_6 = T @ np.linalg.inv(robot.T_6_tcp)
+    q_start = robot.home if q_start is None else np.asarray(q_start, dtype=float)
+    sol = solve_ik_batch(robot, T_0_6)
+    seeds = tuple(
+        _follow(robot, samples, label, sol.q[:, b], sol.valid[:, b], q_start)
+        for b, label in enumerate(BRANCHES)
+    )
+    return BranchReport(seeds)

@@ -1,0 +1,185 @@
+"""The seam NLP: seeded by the IK branches, verified against Pinocchio FK, on lines, arcs and corners."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from weldopt.errors import Infeasible, Unreachable
+from weldopt.nlp import build_seam_nlp, solve_seam_nlp, torch_angles
+from weldopt.planner import plan_seam
+from weldopt.seam import Seam
+from weldopt.task import OptimizeOptions, load_task
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _angle(Ra, Rb):
+    """Rotation angle between two stacks of rotations, by scipy (independent of weldopt)."""
+    return Rotation.from_matrix(np.swapaxes(Ra, 1, 2) @ Rb).magnitude()
+
+
+@pytest.fixture(scope="module", params=["seam_line.toml", "seam_arc.toml", "seam_l.toml"])
+def planned(request):
+    task = load_task(EXAMPLES / request.param)
+    return task, plan_seam(task)
+
+
+def test_every_sample_reaches_its_target(planned):
+    task, plan = planned
+    T = task.robot.fk(plan.path.q, "tcp")
+    smp = plan.samples
+    assert np.linalg.norm(T[:, :3, 3] - smp.p, axis=1).max() <= 1e-6
+    assert _angle(smp.R, T[:, :3, :3]).max() <= 1e-6
+    assert plan.path.status == "ok" and plan.path.ipopt_status == "Solve_Succeeded"
+
+
+def test_limits_hold_and_no_joint_jumps(planned):
+    task, plan = planned
+    q, lim = plan.path.q, task.robot.limits
+    assert np.all(q >= lim.position_lower) and np.all(q <= lim.position_upper)
+    ds = np.diff(plan.samples.s)
+    # at the travel speed, every joint increment stays under its velocity limit
+    rate = np.abs(np.diff(q, axis=0)) / (ds[:, None] / task.speed)
+    assert np.all(rate <= lim.velocity * (1 + 1e-9))
+    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # 2 mm steps: milliradians, no flip
+
+
+def test_the_seed_is_a_continuous_closed_form_branch(planned):
+    task, plan = planned
+    seed = plan.branches.get(plan.path.branch)
+    assert seed.usable
+    T = task.robot.fk(seed.q, "tcp")
+    assert np.linalg.norm(T[:, :3, 3] - plan.samples.p, axis=1).max() < 1e-9
+
+
+def test_seeded_solve_needs_fewer_iterations_than_a_cold_start(planned):
+    task, plan = planned
+    smp = plan.samples
+    prob = build_seam_nlp(task.robot, len(smp), "euler_zyx")
+    seed = plan.branches.get(plan.path.branch).q
+    warm = solve_seam_nlp(prob, smp, seed, speed=task.speed)
+    cold = solve_seam_nlp(prob, smp, seed, speed=task.speed, x0=np.tile(task.robot.home, (len(smp), 1)))
+    assert warm.ok
+    assert warm.iterations < cold.iterations
+
+
+def test_the_built_problem_is_reused_across_branches_and_seams():
+    task = load_task(EXAMPLES / "seam_line.toml")
+    plan = plan_seam(task, all_branches=True)
+    assert len(plan.candidates) == len(plan.branches.usable) >= 1
+    assert plan.path.objective == min(c.objective for c in plan.candidates if c.ok)
+    # the same built problem, another seam with the same number of samples: the seam moved 5 cm down
+    moved = replace(task, seam=Seam.polyline(task.seam.waypoints - [0, 0, 0.05]))
+    prob = build_seam_nlp(task.robot, len(task.samples()), "euler_zyx")
+    again = plan_seam(moved, problem=prob)
+    assert again.path.ok
+    assert again.path.build_time_s == prob.build_time_s
+
+
+def test_unreachable_seam_names_the_waypoint(tmp_path):
+    text = (EXAMPLES / "seam_line.toml").read_text().replace(
+        "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]",
+        "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1], [0.6, 0.8, 0.1]]",
+    )
+    path = tmp_path / "far.toml"
+    path.write_text(text)
+    with pytest.raises(Unreachable) as info:
+        plan_seam(load_task(path))
+    err = info.value
+    # the arm reaches 0.9 m: along y at x = 0.6, z = 0.1 it leaves the workspace at y ~ 0.664,
+    # on the segment from waypoint 1 to waypoint 2, nearer waypoint 1 ... or 2
+    reach_y = np.sqrt(0.9**2 - 0.6**2 - 0.1**2)
+    smp = load_task(path).samples()
+    assert smp.p[err.sample, 1] == pytest.approx(reach_y, abs=0.003)
+    assert err.waypoint in (1, 2)
+    assert f"waypoint {err.waypoint}" in str(err)
+
+
+def test_seam_through_the_wrist_singularity_is_a_clear_error(robot, tmp_path):
+    q_sing = np.array([0.1, -0.8, 0.5, 0.3, 0.0, 0.2])  # q5 = 0: the wrist is singular here
+    T = robot.fk(q_sing)
+    p, R = T[:3, 3], T[:3, :3]
+    d = np.cross(R[:, 2], [0, 0, 1.0])
+    d /= np.linalg.norm(d)  # a direction across the torch axis
+    pts = [p - 0.02 * d, p, p + 0.02 * d]
+    text = f"""robot = "simsys6"
+[seam]
+points = {np.array(pts).tolist()}
+orientation = {R.tolist()}
+speed = 0.01
+step = 0.002
+"""
+    path = tmp_path / "sing.toml"
+    path.write_text(text)
+    with pytest.raises(Infeasible) as info:
+        plan_seam(load_task(path))
+    assert "singularity" in str(info.value)
+    task = load_task(path)
+    from weldopt.seed import seed_branches
+
+    report = seed_branches(task.robot, task.samples())
+    reasons = {s.reason for s in report.seeds}
+    assert "singularity" in reasons
+    # the samples through the singular pose are where the regular branches stop
+    mid = task.samples().waypoint_sample[1]
+    assert any(s.reason == "singularity" and s.first_failure <= mid for s in report.seeds)
+
+
+def test_tool_axis_mode_holds_the_torch_axis(tmp_path):
+    task = load_task(EXAMPLES / "seam_line.toml")
+    task = replace(task, optimize=OptimizeOptions(orientation="tool_axis"))
+    plan = plan_seam(task)
+    T = task.robot.fk(plan.path.q, "tcp")
+    a, a_d = T[:, :3, 2], plan.samples.R[:, :, 2]
+    axis_err = np.arccos(np.clip(np.einsum("ij,ij->i", a, a_d), -1, 1))
+    cross = np.linalg.norm(np.cross(a, a_d), axis=1)
+    assert np.maximum(axis_err, cross).max() <= 1e-6
+    assert np.linalg.norm(T[:, :3, 3] - plan.samples.p, axis=1).max() <= 1e-6
+    # the roll about the axis was used: less joint motion than the fixed-orientation seed
+    assert plan.path.extras["joint_motion_rad"] < plan.path.extras["seed_joint_motion_rad"]
+    assert _angle(plan.samples.R, T[:, :3, :3]).max() > 1e-3
+
+
+def test_torch_angle_windows_are_respected():
+    task = load_task(EXAMPLES / "seam_torch.toml")
+    plan = plan_seam(task)
+    assert plan.path.ok
+    T = task.robot.fk(plan.path.q, "tcp")
+    # work/travel angles recomputed here from the seam frame: t along the seam, n the plate normal
+    t = plan.samples.tangent
+    n = task.workpiece.normal
+    b = np.cross(n, t)
+    a = T[:, :3, 2]
+    work = np.arctan2(a @ np.zeros(3) + np.einsum("ij,ij->i", a, b), -(a @ n))
+    travel = np.arctan2(np.einsum("ij,ij->i", a, t), -(a @ n))
+    nominal = torch_angles(plan.samples.R, plan.samples, n)
+    assert np.abs(work - nominal[:, 0]).max() <= np.radians(5.0) + 1e-6
+    assert np.abs(travel - nominal[:, 1]).max() <= np.radians(5.0) + 1e-6
+    assert np.linalg.norm(T[:, :3, 3] - plan.samples.p, axis=1).max() <= 1e-6
+
+
+def test_a_forced_unusable_branch_is_refused():
+    task = load_task(EXAMPLES / "seam_line.toml")
+    plan = plan_seam(task)
+    bad = next(s for s in plan.branches.seeds if not s.usable)
+    with pytest.raises(Infeasible, match=bad.branch):
+        plan_seam(task, branch=bad.branch)
+
+
+def test_branch_report_explains_every_unusable_branch():
+    task = load_task(EXAMPLES / "seam_line.toml")
+    plan = plan_seam(task)
+    assert len(plan.branches.seeds) == 8
+    for s in plan.branches.seeds:
+        if s.usable:
+            assert s.first_failure is None and s.reason == ""
+        else:
+            assert s.reason in ("unreachable", "limit", "singularity", "discontinuity")
+            assert f"sample {s.first_failure}" in s.detail
+            if s.reason in ("limit", "discontinuity"):
+                assert f"q{s.joint + 1}" in s.detail
