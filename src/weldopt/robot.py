@@ -450,26 +450,38 @@ class Robot:
 
     # ------------------------------------------------------------------ inverse kinematics
     # Thin delegates: the algorithms live in weldopt.ik (closed form and iterative).
-    def ik(self, T: object, q_ref: object = None, branch: str | None = None) -> Any:
+    def ik(
+        self, T: object, q_ref: object = None, branch: str | int | None = None, frame: str = "flange"
+    ) -> Any:
         """Closed-form inverse kinematics of ``T_0_6`` (all 8 branches, or one).
 
+        ``frame="tcp"`` takes ``T`` as ``T_0_tcp`` (solved as ``T_0_6 = T_0_tcp inv(T_6_tcp)``).
         See :func:`weldopt.ik.solve_ik` for arguments, the branch order and the special cases.
         """
         from .ik import solve_ik
 
-        return solve_ik(self, T, q_ref=q_ref, branch=branch)
+        return solve_ik(self, T, q_ref=q_ref, branch=branch, frame=frame)
 
-    def ik_batch(self, T: object, q_ref: object = None) -> Any:
+    def ik_batch(
+        self, T: object, q_ref: object = None, frame: str = "flange", residual: bool = False
+    ) -> Any:
         """Vectorised closed-form IK of ``(N, 4, 4)`` poses; see :func:`weldopt.ik.solve_ik_batch`."""
         from .ik import solve_ik_batch
 
-        return solve_ik_batch(self, T, q_ref=q_ref)
+        return solve_ik_batch(self, T, q_ref=q_ref, frame=frame, residual=residual)
 
-    def ik_nearest(self, T: object, q_ref: object, weights: object = None) -> Any:
+    def ik_nearest(
+        self,
+        T: object,
+        q_ref: object,
+        weights: object = None,
+        frame: str = "flange",
+        respect_limits: bool = True,
+    ) -> Any:
         """The closed-form solution nearest to ``q_ref``; see :func:`weldopt.ik.ik_nearest`."""
         from .ik import ik_nearest
 
-        return ik_nearest(self, T, q_ref, weights=weights)
+        return ik_nearest(self, T, q_ref, weights=weights, frame=frame, respect_limits=respect_limits)
 
     def ik_iterative(self, T: object, q0: object, **options: Any) -> Any:
         """Iterative IK through the differential model; see :func:`weldopt.ik.solve_ik_iterative`."""
