@@ -1,0 +1,172 @@
+"""``weldopt simulate``: closed-loop multibody simulation of a plan, with the torch-plate contact.
+
+``weldopt simulate [TASK] --out DIR [--plot]`` simulates the plan in ``DIR`` (running
+``weldopt plan`` first when ``DIR`` holds none), then writes ``DIR/simulation.csv``, adds a
+``simulation`` section to ``DIR/report.json`` and, with ``--plot``, the PNGs of
+:data:`weldopt.plots.SIMULATION_PLOTS`. A task without a ``[contact]`` table is simulated
+without contact (the report's ``contact.law`` is ``"none"`` and a note says so). The exit
+status is 1 when an actuator torque exceeds its limit (the files are still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+DEFAULT_EXAMPLE = "seam_contact.toml"
+"""The bundled task simulated when neither TASK nor a plan in DIR is given."""
+
+
+def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentParser:
+    """Register the subcommand."""
+    p = sub.add_parser(
+        name,
+        help="simulate the plan's robot dynamics with the torch-plate contact",
+        description="Simulate the planned trajectory on the multibody model (Pinocchio ABA, "
+        "semi-implicit Euler at a fixed step, computed-torque + PD tracking) with the contact "
+        "law of the task's [contact] table and the plate driven by [workpiece.motion]; compare "
+        "with the kinematic plan. Runs 'weldopt plan' first when DIR holds no plan. Writes "
+        "simulation.csv and a 'simulation' section of report.json.",
+    )
+    p.add_argument(
+        "task",
+        nargs="?",
+        help="task file (TOML); default: the plan's task in DIR, "
+        f"else the bundled {DEFAULT_EXAMPLE}",
+    )
+    p.add_argument("--out", default="out", metavar="DIR", help="plan folder (default: out)")
+    p.add_argument(
+        "--dt", type=float, metavar="SECONDS", help="integration step (default: the task's, 1 ms)"
+    )
+    p.add_argument(
+        "--plot",
+        action="store_true",
+        help="write force, penetration and tracking-error PNGs into DIR",
+    )
+    return p
+
+
+def _same_file(a: object, b: object) -> bool:
+    from pathlib import Path
+
+    try:
+        return Path(str(a)).resolve() == Path(str(b)).resolve()
+    except OSError:
+        return False
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan when needed, simulate, write the files and print a summary."""
+    import json
+    from pathlib import Path
+
+    from weldopt.errors import InputError
+    from weldopt.io import write_json
+    from weldopt.outputs import REPORT_JSON, SIMULATION_CSV, has_plan, load_plan_dir
+    from weldopt.resources import example_path
+    from weldopt.sim import simulate
+    from weldopt.task import load_task
+
+    from ._common import console, progress
+
+    out = console()
+    err = console(stderr=True)
+    folder = Path(args.out)
+    if args.dt is not None and not args.dt > 0:
+        raise InputError(f"--dt must be > 0 [s], got {args.dt:g}")
+    if has_plan(folder):
+        plan = load_plan_dir(folder)
+        if args.task is not None and not _same_file(args.task, plan.report.get("task_file")):
+            raise InputError(
+                f"{folder} holds a plan of {plan.report.get('task_file')}, not of {args.task}; "
+                "omit TASK to simulate that plan, or choose another --out"
+            )
+        out.print(f"[bold]weldopt simulate[/]: the plan in {folder} ({plan.task.path})")
+    else:
+        from weldopt.pipeline import run_plan
+
+        task = load_task(args.task if args.task is not None else example_path(DEFAULT_EXAMPLE))
+        out.print(f"[bold]weldopt simulate[/]: no plan in {folder}; planning {task.path} first")
+        with err.status("planning...") as status:
+            run_plan(
+                task, folder, plot=args.plot, on_stage=lambda m: status.update(f"planning: {m}...")
+            )
+        plan = load_plan_dir(folder)
+    task, traj = plan.task, plan.trajectory
+    if task.contact is None:
+        out.print("[yellow]note[/]: the task has no [contact] table; simulating without contact")
+    dt = task.simulation.dt if args.dt is None else args.dt
+    steps = int(traj.duration / dt + 1e-9) + 1  # as simulate() counts them
+    with progress(f"Simulating {traj.duration:.1f} s at dt = {dt * 1e3:g} ms", steps) as advance:
+        result = simulate(task, traj, dt=dt, on_progress=advance)
+
+    csv_path = result.write_csv(folder / SIMULATION_CSV)
+    files = [csv_path]
+    section = result.report()
+    section["csv"] = SIMULATION_CSV
+    if args.plot:
+        from weldopt.plots import plot_simulation
+
+        pngs = plot_simulation(result, folder)
+        files.extend(pngs.values())
+        section["plots"] = {k: p.name for k, p in pngs.items()}
+    report_path = folder / REPORT_JSON
+    report = json.loads(report_path.read_text())
+    report["simulation"] = section
+    write_json(report_path, report)
+    files.append(report_path)
+
+    _print_summary(out, result)
+    for f in files:
+        out.print(f"  wrote {f}")
+    if not result.ok:
+        err.print(
+            f"[red]torque limit exceeded[/] on joint(s) {result.summary['torque_limit_exceeded']} "
+            "(ratios in report.json: simulation.summary.torque_ratio)"
+        )
+        return 1
+    return 0
+
+
+def _print_summary(out: object, result: object) -> None:
+    """The comparison table."""
+    from rich.table import Table
+
+    r = result
+    s = r.summary  # type: ignore[attr-defined]
+    c = r.contact  # type: ignore[attr-defined]
+    law = (
+        "none"
+        if c is None
+        else f"{c.law}: k = {c.k:.4g}, b = {c.b:.4g}, e = {c.exponent:g}, x_full = {c.x_full:.3g} m"
+    )
+
+    def mm(x: float | None) -> str:
+        return "n/a" if x is None else f"{x * 1e3:.3f} mm"
+
+    t = Table(title="multibody simulation vs kinematic plan")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    rows = [
+        ("steps / dt", f"{r.steps} x {r.dt * 1e3:g} ms ({r.integrator})"),  # type: ignore[attr-defined]
+        ("stability bound", f"dt < {r.stability.dt_max * 1e3:.3g} ms"),  # type: ignore[attr-defined]
+        ("contact law", law),
+        ("TCP error max (whole run)", mm(s["tcp_error_max"])),
+        (
+            "TCP error max / rms (weld)",
+            f"{mm(s['weld_tcp_error_max'])} / {mm(s['weld_tcp_error_rms'])}",
+        ),
+        ("  along the plate normal (weld)", mm(s["weld_tcp_error_normal_max"])),
+        ("penetration max", f"{s['penetration_max'] * 1e6:.1f} um"),
+        (
+            "normal force max / mean in contact",
+            f"{s['normal_force_max']:.2f} / {s['normal_force_mean_in_contact']:.2f} N",
+        ),
+        ("contact time", f"{s['contact_time']:.3f} s"),
+        ("torque peak / limit", " ".join(f"{x:.0%}" for x in s["torque_ratio"])),
+        ("real-time factor", f"{r.realtime_factor:.1f}x ({r.wall_time:.2f} s wall)"),  # type: ignore[attr-defined]
+    ]
+    for a, b in rows:
+        t.add_row(a, b)
+    out.print(t)  # type: ignore[attr-defined]
+    for note in r.notes:  # type: ignore[attr-defined]
+        out.print(f"[yellow]note[/]: {note}")  # type: ignore[attr-defined]

@@ -1,0 +1,747 @@
+"""Closed-loop multibody simulation of the weld, compared with the kinematic plan.
+
+The arm (Pinocchio model of the robot file: link masses, centres of mass, inertias, gravity)
+is integrated at a fixed step by **semi-implicit (symplectic) Euler** on Pinocchio's forward
+dynamics (ABA)::
+
+    a_k     = ABA(q_k, v_k, tau_k + J_lin(q_k)^T (F_k n))
+    v_{k+1} = v_k + dt a_k
+    q_{k+1} = q_k + dt v_{k+1}
+
+driven by a **computed-torque controller with PD feedback** tracking the planned trajectory
+``(q_r, qd_r, qdd_r)``, resampled onto the simulation grid by cubic Hermite interpolation::
+
+    tau_k = RNEA(q_k, v_k, qdd_r + Kd (qd_r - v_k) + Kp (q_r - q_k))
+
+The controller uses the same (exact) model as the plant and knows nothing of the contact: the
+contact force ``F_k`` [N] of the task's law (:mod:`weldopt.contact`), evaluated at ``(q_k, v_k)``
+and the plane's offset at ``t_k`` (the workpiece's ``motion``), pushes the torch back along the
+plane normal ``n`` and the PD feedback resists it. The plane is unbounded (the plate's drawn
+size plays no part).
+
+**Stability bound.** Linearised about a pressing state, computed torque turns the loop into
+``qdd = -Kd dqd - Kp dq + M^-1 J_lin^T n dF`` with ``dF = -k_eff n^T J_lin dq - b n^T J_lin dqd``
+(``k_eff = dF/dx``, ``b`` the damping, counted although the laws damp only while penetrating).
+With equal gains on every joint the contact changes one mode only, ``M^-1 J_lin^T n``, whose
+eigenvalue is ``1 / m_eff`` with ``m_eff = 1 / (n^T J_lin M^-1 J_lin^T n)`` the apparent mass of
+the arm at the TCP along ``n``: that mode obeys ``x'' + c x' + w^2 x = 0`` with
+``w^2 = k_eff / m_eff + Kp`` and ``c = b / m_eff + Kd``. One step of semi-implicit Euler maps
+``(x, v)`` by ``[[1 - h^2 w^2, h (1 - h c)], [-h w^2, 1 - h c]]`` (trace ``2 - h c - h^2 w^2``,
+determinant ``1 - h c``), whose eigenvalues lie inside the unit circle iff ``0 < h c < 2`` and
+``h^2 w^2 + 2 h c < 4``, i.e. ``h < 4 / (c + sqrt(c^2 + 4 w^2))`` (``2 / w`` without damping).
+:func:`stability_bound` evaluates it at the smallest ``m_eff`` over the trajectory samples that
+come within :data:`CONTACT_MARGIN` of the plane, with the largest ``Kp`` and ``Kd`` and, for the
+nonlinear law, the tangent stiffness ``k e x^(e-1)`` at the largest planned penetration (at
+least ``x_full``), which the controller's compliance only reduces; :func:`simulate` rejects a
+step beyond it with :class:`StepTooLarge`. Without contact expected the bound is the
+controller's own (``w^2 = Kp``, ``c = Kd``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .contact import ContactParams, as_contact_params, penetration, scalar_law, tangent_stiffness
+from .errors import InputError, SolverFailed
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .task import Task, Workpiece
+    from .trajectory import Trajectory
+
+__all__ = [
+    "INTEGRATORS",
+    "CONTACT_MARGIN",
+    "SIMULATION_HEADER",
+    "StabilityBound",
+    "StepTooLarge",
+    "SimulationResult",
+    "semi_implicit_euler_bound",
+    "stability_bound",
+    "simulate",
+]
+
+INTEGRATORS = ("semi-implicit-euler",)
+"""Fixed-step integrators :func:`simulate` offers."""
+
+CONTACT_MARGIN = 5e-3
+"""Planned TCP distance to the plane [m] below which a sample counts for the stability bound."""
+
+MAX_JOINT_SPEED = 1e3
+"""Joint speed [rad/s] beyond which the simulation is declared diverged."""
+
+SIMULATION_HEADER = (
+    ["t"]
+    + [f"q{i}" for i in range(1, 7)]
+    + ["tcp_x", "tcp_y", "tcp_z", "penetration", "penetration_rate", "normal_force"]
+    + [f"tau{i}" for i in range(1, 7)]
+)
+"""Columns of ``simulation.csv`` (SI units: s, rad, m, m, m/s, N, N m)."""
+
+
+def semi_implicit_euler_bound(omega2: float, c: float) -> float:
+    """Largest stable step of semi-implicit Euler on ``x'' + c x' + omega2 x = 0``.
+
+    Args:
+        omega2: Squared natural frequency ``w^2`` [1/s^2], >= 0.
+        c: Damping rate [1/s], >= 0.
+
+    Returns:
+        ``4 / (c + sqrt(c^2 + 4 w^2))`` [s] (``2 / w`` for ``c = 0``; ``inf`` for a free mass).
+    """
+    den = c + math.sqrt(c * c + 4.0 * omega2)
+    return math.inf if den == 0.0 else 4.0 / den
+
+
+@dataclass(frozen=True)
+class StabilityBound:
+    """The step bound of semi-implicit Euler on the stiffest closed-loop mode.
+
+    Attributes:
+        dt_max: Largest stable step [s].
+        omega: Natural frequency of the mode ``sqrt(k_eff / m_eff + kp)`` [rad/s].
+        damping: Damping rate ``c = b / m_eff + kd`` [1/s].
+        m_eff: Apparent mass at the TCP along the plane normal [kg] (``inf`` without contact).
+        k_eff: Contact stiffness used [N/m] (0 without contact or when none is expected).
+        x_ref: Penetration at which ``k_eff`` is evaluated [m] (nonlinear law), else 0.
+        kp: Largest proportional gain [1/s^2].
+        kd: Largest derivative gain [1/s].
+        sample: Trajectory sample of the smallest ``m_eff``, or ``None``.
+        contact_expected: Whether the planned TCP comes within :data:`CONTACT_MARGIN` of the plane.
+    """
+
+    dt_max: float
+    omega: float
+    damping: float
+    m_eff: float
+    k_eff: float
+    x_ref: float
+    kp: float
+    kd: float
+    sample: int | None
+    contact_expected: bool
+
+    def explain(self) -> str:
+        """The bound in words, with its numbers."""
+        if self.k_eff > 0.0:
+            mode = (
+                f"the contact mode (effective mass m_eff = {self.m_eff:.4g} kg at the TCP "
+                f"along the plane normal, contact stiffness k_eff = {self.k_eff:.4g} N/m"
+                + (f" at x = {self.x_ref:.3g} m" if self.x_ref > 0 else "")
+                + f", controller kp = {self.kp:.4g} 1/s^2, kd = {self.kd:.4g} 1/s)"
+            )
+        else:
+            mode = f"the controller's loop (kp = {self.kp:.4g} 1/s^2, kd = {self.kd:.4g} 1/s)"
+        return (
+            f"semi-implicit Euler on {mode} is stable only for "
+            f"dt < 4/(c + sqrt(c^2 + 4 omega^2)) = {self.dt_max * 1e3:.4g} ms, "
+            f"with omega = {self.omega:.4g} rad/s and c = {self.damping:.4g} 1/s"
+        )
+
+    def check(self, dt: float) -> None:
+        """Raise :class:`StepTooLarge` when ``dt`` [s] is not below :attr:`dt_max`."""
+        if not dt < self.dt_max:
+            raise StepTooLarge(dt, self)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return {
+            "dt_max": self.dt_max,
+            "omega": self.omega,
+            "damping": self.damping,
+            "m_eff": None if math.isinf(self.m_eff) else self.m_eff,
+            "k_eff": self.k_eff,
+            "x_ref": self.x_ref,
+            "kp": self.kp,
+            "kd": self.kd,
+            "sample": self.sample,
+            "contact_expected": self.contact_expected,
+        }
+
+
+class StepTooLarge(InputError):
+    """The simulation step exceeds the stability bound of the integrator.
+
+    Attributes:
+        dt: The requested step [s].
+        bound: The :class:`StabilityBound` it violates (``bound.dt_max`` is the limit).
+    """
+
+    def __init__(self, dt: float, bound: StabilityBound) -> None:
+        self.dt = float(dt)
+        self.bound = bound
+        what = "contact stiffness" if bound.k_eff > 0 else "controller gains"
+        super().__init__(
+            f"simulation step dt = {dt * 1e3:.4g} ms is too large for the {what}: "
+            f"{bound.explain()}; use dt <= {0.9 * bound.dt_max * 1e3:.3g} ms, "
+            "a softer contact (smaller k) or lower gains"
+        )
+
+
+def _gain(name: str, value: Any) -> np.ndarray:
+    g = np.array(value, dtype=float)
+    if g.shape == ():
+        g = np.full(6, float(g))
+    if g.shape != (6,) or not np.all(np.isfinite(g)) or np.any(g <= 0.0):
+        raise InputError(f"simulation {name} must be 6 finite gains > 0, got {value!r}")
+    g.setflags(write=False)
+    return g
+
+
+def stability_bound(
+    robot: Robot,
+    trajectory: Trajectory,
+    contact: ContactParams | Any | None,
+    workpiece: Workpiece,
+    kp: Any,
+    kd: Any,
+    *,
+    samples: int = 100,
+    t_range: tuple[float, float] | None = None,
+) -> StabilityBound:
+    """The largest stable step of semi-implicit Euler for this closed loop (see the module doc).
+
+    Args:
+        robot: The robot.
+        trajectory: The planned trajectory (``q`` (K, 6), ``qd`` (K, 6), ``t`` (K,)).
+        contact: The contact law, or ``None``.
+        workpiece: The plate and its motion.
+        kp: ``(6,)`` proportional gains [1/s^2] (or one value for all joints).
+        kd: ``(6,)`` derivative gains [1/s].
+        samples: At most this many trajectory samples (evenly spread) are examined.
+        t_range: ``(t0, t1)`` [s]: examine only the samples in this span (the simulated one);
+            default the whole trajectory.
+
+    Returns:
+        The bound, with the quantities it came from.
+    """
+    from .dynamics import effective_mass
+
+    kp_max = float(np.max(_gain("kp", kp)))
+    kd_max = float(np.max(_gain("kd", kd)))
+    params = as_contact_params(contact)
+    q = np.asarray(trajectory.q, dtype=float)
+    t = np.asarray(trajectory.t, dtype=float)
+    first = 0
+    if t_range is not None:
+        span = np.flatnonzero((t >= t_range[0] - 1e-12) & (t <= t_range[1] + 1e-12))
+        if span.size:
+            first = int(span[0])
+            q, t = q[span], t[span]
+    p = robot.fk_explicit(q, "tcp")[:, :3, 3]
+    x_plan = penetration(workpiece, p, t)
+    near = np.flatnonzero(x_plan > -CONTACT_MARGIN)
+    expected = near.size > 0
+    if params is None or not expected:
+        omega2, c = kp_max, kd_max
+        return StabilityBound(
+            dt_max=semi_implicit_euler_bound(omega2, c),
+            omega=math.sqrt(omega2),
+            damping=c,
+            m_eff=math.inf,
+            k_eff=0.0,
+            x_ref=0.0,
+            kp=kp_max,
+            kd=kd_max,
+            sample=None,
+            contact_expected=expected,
+        )
+    pick = near[
+        np.unique(np.linspace(0, near.size - 1, min(samples, near.size)).round().astype(int))
+    ]
+    m = effective_mass(robot, q[pick], workpiece.normal)
+    i = int(np.argmin(m))
+    m_eff = float(m[i])
+    if params.law == "linear":
+        x_ref = 0.0
+        k_eff = params.k
+    else:
+        x_ref = max(float(np.max(x_plan)), params.x_full)
+        k_eff = float(tangent_stiffness(x_ref, params))
+    omega2 = k_eff / m_eff + kp_max
+    c = params.b / m_eff + kd_max
+    return StabilityBound(
+        dt_max=semi_implicit_euler_bound(omega2, c),
+        omega=math.sqrt(omega2),
+        damping=c,
+        m_eff=m_eff,
+        k_eff=k_eff,
+        x_ref=x_ref,
+        kp=kp_max,
+        kd=kd_max,
+        sample=first + int(pick[i]),
+        contact_expected=True,
+    )
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A closed-loop simulation, sampled at every step ``t_k = t_0 + k dt``.
+
+    Attributes:
+        t: ``(N,)`` times [s].
+        q: ``(N, 6)`` simulated joint positions [rad].
+        qd: ``(N, 6)`` simulated joint velocities [rad/s].
+        tau: ``(N, 6)`` actuator torques of the controller [N m].
+        q_ref: ``(N, 6)`` planned joint positions, resampled [rad].
+        p_tcp: ``(N, 3)`` simulated TCP positions, frame 0 [m].
+        p_ref: ``(N, 3)`` planned (kinematic) TCP positions, frame 0 [m].
+        penetration: ``(N,)`` TCP penetration into the plane [m] (< 0: distance in front).
+        penetration_rate: ``(N,)`` its rate [m/s].
+        normal_force: ``(N,)`` contact force along the plane normal [N].
+        plane_offset: ``(N,)`` offset of the plane along its normal [m].
+        arc_on: ``(N,)`` the plan's arc flag at each step.
+        normal: ``(3,)`` plane normal (towards the torch).
+        dt: Step [s].
+        integrator: ``"semi-implicit-euler"``.
+        kp: ``(6,)`` proportional gains [1/s^2].
+        kd: ``(6,)`` derivative gains [1/s].
+        contact: The contact law, or ``None`` (simulated without contact).
+        stability: The step bound that was checked.
+        status: ``"ok"`` or ``"torque_limit_exceeded"``.
+        summary: Comparison with the kinematic plan (see :func:`simulate`).
+        wall_time: Wall-clock time of the integration loop [s].
+        notes: Remarks for the report (e.g. "simulated without contact").
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    q_ref: np.ndarray
+    p_tcp: np.ndarray
+    p_ref: np.ndarray
+    penetration: np.ndarray
+    penetration_rate: np.ndarray
+    normal_force: np.ndarray
+    plane_offset: np.ndarray
+    arc_on: np.ndarray
+    normal: np.ndarray
+    dt: float
+    integrator: str
+    kp: np.ndarray
+    kd: np.ndarray
+    contact: ContactParams | None
+    stability: StabilityBound
+    status: str
+    summary: dict[str, Any]
+    wall_time: float
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def steps(self) -> int:
+        """Number of steps ``N``."""
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+        return float(self.t[-1] - self.t[0]) + self.dt
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second of the integration loop."""
+        return self.duration / self.wall_time if self.wall_time > 0 else math.inf
+
+    @property
+    def tcp_error(self) -> np.ndarray:
+        """``(N,)`` distance between the simulated and planned TCP [m]."""
+        return np.linalg.norm(self.p_tcp - self.p_ref, axis=1)
+
+    @property
+    def planned_penetration(self) -> np.ndarray:
+        """``(N,)`` penetration the planned (kinematic) TCP would have into the moving plane [m]."""
+        return self.penetration + (self.p_tcp - self.p_ref) @ self.normal
+
+    @property
+    def ok(self) -> bool:
+        """True when :attr:`status` is ``"ok"``."""
+        return self.status == "ok"
+
+    def columns(self) -> list[np.ndarray]:
+        """The ``(N,)`` columns of :data:`SIMULATION_HEADER`."""
+        return [
+            self.t,
+            *self.q.T,
+            *self.p_tcp.T,
+            self.penetration,
+            self.penetration_rate,
+            self.normal_force,
+            *self.tau.T,
+        ]
+
+    def write_csv(self, path: str | Path) -> Path:
+        """Write ``simulation.csv`` (:data:`SIMULATION_HEADER`), atomically."""
+        from .io import write_csv
+
+        return write_csv(path, SIMULATION_HEADER, self.columns())
+
+    def report(self) -> dict[str, Any]:
+        """The ``simulation`` section of ``report.json`` (JSON-ready)."""
+        from .io import to_jsonable
+
+        if self.contact is None:
+            contact: dict[str, Any] = {
+                "law": "none",
+                "k": None,
+                "b": None,
+                "exponent": None,
+                "x_full": None,
+            }
+        else:
+            contact = self.contact.as_dict()
+        return to_jsonable(
+            {
+                "status": self.status,
+                "integrator": self.integrator,
+                "dt": self.dt,
+                "steps": self.steps,
+                "duration": self.duration,
+                "wall_time": self.wall_time,
+                "realtime_factor": self.realtime_factor,
+                "controller": {
+                    "type": "computed torque (RNEA, exact model) with PD feedback",
+                    "kp": self.kp,
+                    "kd": self.kd,
+                },
+                "contact": contact,
+                "plane_normal": self.normal,
+                "stability": self.stability.as_dict(),
+                "summary": self.summary,
+                "notes": list(self.notes),
+            }
+        )
+
+
+def _hermite(tk: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation of ``y`` (K, n) with slopes ``dy`` at knots ``tk`` (K,)."""
+    i = np.clip(np.searchsorted(tk, t, side="right") - 1, 0, tk.shape[0] - 2)
+    h = (tk[i + 1] - tk[i])[:, None]
+    s = (t - tk[i])[:, None] / h
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * y[i]
+        + (s3 - 2 * s2 + s) * h * dy[i]
+        + (-2 * s3 + 3 * s2) * y[i + 1]
+        + (s3 - s2) * h * dy[i + 1]
+    )
+
+
+def _resample(trajectory: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    tk = np.asarray(trajectory.t, dtype=float)
+    q = _hermite(tk, trajectory.q, trajectory.qd, t)
+    qd = _hermite(tk, trajectory.qd, trajectory.qdd, t)
+    qdd = np.column_stack(
+        [np.interp(t, tk, trajectory.qdd[:, j]) for j in range(trajectory.qdd.shape[1])]
+    )
+    return q, qd, qdd
+
+
+def _stats(x: np.ndarray) -> tuple[float | None, float | None]:
+    if x.size == 0:
+        return None, None
+    return float(np.max(x)), float(np.sqrt(np.mean(x * x)))
+
+
+def _summary(
+    robot: Robot,
+    trajectory: Trajectory,
+    t: np.ndarray,
+    q: np.ndarray,
+    q_ref: np.ndarray,
+    p: np.ndarray,
+    p_ref: np.ndarray,
+    x: np.ndarray,
+    xv: np.ndarray,
+    force: np.ndarray,
+    tau: np.ndarray,
+    arc_on: np.ndarray,
+    normal: np.ndarray,
+    dt: float,
+) -> dict[str, Any]:
+    from .dynamics import inverse_dynamics
+
+    e = p - p_ref
+    en = e @ normal
+    e_in = np.linalg.norm(e - en[:, None] * normal, axis=1)
+    enorm = np.linalg.norm(e, axis=1)
+    w = arc_on
+    emax, erms = _stats(enorm)
+    wmax, wrms = _stats(enorm[w])
+    inc = force > 0.0
+    effort = np.asarray(robot.limits.effort, dtype=float)
+    peak = np.max(np.abs(tau), axis=0)
+    # The kinematic model's torques: RNEA of the plan (no contact), at the plan's samples
+    # within the simulated span.
+    tk = np.asarray(trajectory.t, dtype=float)
+    sel = np.flatnonzero((tk >= t[0] - 1e-12) & (tk <= t[-1] + 1e-12))
+    if sel.size:
+        part = type(trajectory)(
+            t=tk[sel],
+            q=trajectory.q[sel],
+            qd=trajectory.qd[sel],
+            qdd=trajectory.qdd[sel],
+            phase=np.asarray(trajectory.phase)[sel],
+            arc_on=np.asarray(trajectory.arc_on)[sel],
+        )
+        tau_kin = inverse_dynamics(robot, part).tau
+        tau_at = np.column_stack([np.interp(tk[sel], t, tau[:, j]) for j in range(tau.shape[1])])
+        d_tau = tau_at - tau_kin
+    else:
+        d_tau = np.full((1, tau.shape[1]), np.nan)
+    return {
+        "tcp_error_max": emax,
+        "tcp_error_rms": erms,
+        "weld_duration": float(np.count_nonzero(w)) * dt,
+        "weld_tcp_error_max": wmax,
+        "weld_tcp_error_rms": wrms,
+        "weld_tcp_error_normal_max": float(np.max(np.abs(en[w]))) if w.any() else None,
+        "weld_tcp_error_inplane_max": float(np.max(e_in[w])) if w.any() else None,
+        "joint_error_max": float(np.max(np.abs(q - q_ref))),
+        "penetration_max": float(np.max(x)),
+        "penetration_rate_max": float(np.max(np.abs(xv[inc]))) if inc.any() else 0.0,
+        "normal_force_max": float(np.max(force)),
+        "normal_force_mean_in_contact": float(np.mean(force[inc])) if inc.any() else 0.0,
+        "weld_normal_force_mean": float(np.mean(force[w])) if w.any() else None,
+        "contact_time": float(np.count_nonzero(inc)) * dt,
+        "first_contact_t": float(t[np.argmax(inc)]) if inc.any() else None,
+        "torque_peak": peak,
+        "torque_ratio": peak / effort,
+        "torque_limit_exceeded": [int(j) + 1 for j in np.flatnonzero(peak > effort)],
+        "torque_vs_kinematic_rms": np.sqrt(np.mean(d_tau**2, axis=0)),
+        "torque_vs_kinematic_max": np.max(np.abs(d_tau), axis=0),
+    }
+
+
+def simulate(
+    task: Task,
+    trajectory: Trajectory,
+    *,
+    dt: float | None = None,
+    t_start: float | None = None,
+    t_end: float | None = None,
+    q0: Any = None,
+    qd0: Any = None,
+    check_stability: bool = True,
+    clip_torque: bool = False,
+    on_progress: Callable[[int], None] | None = None,
+    progress_every: int = 1000,
+) -> SimulationResult:
+    """Simulate the arm tracking a planned trajectory, with the torch-plane contact acting.
+
+    The model, integrator and controller are those of the module doc. The plane is the task's
+    workpiece, moved along its normal by ``workpiece.motion``; the contact law is
+    ``task.contact`` (a task without a ``[contact]`` table is simulated without contact, and
+    the result's notes say so). Gains and step come from ``task.simulation``.
+
+    The result's ``summary`` compares the multibody and kinematic models: TCP error over the
+    run and during the weld (``arc_on``; norm, along the plane normal, in the plane), joint
+    error, penetration, normal force (peak, mean in contact, contact time), actuator torques
+    (peak and ratio to the limits, joints over the limit 1-based) and their difference from the
+    plan's RNEA torques without contact (rms and max per joint, at the plan's samples).
+
+    Args:
+        task: The task (robot, workpiece, contact, simulation options).
+        trajectory: The plan's trajectory, at least two samples.
+        dt: Step [s]; default ``task.simulation.dt`` (1 ms).
+        t_start: Start time [s], within the trajectory; default its start. The plane's motion
+            keeps the trajectory's clock.
+        t_end: Stop time [s], within the trajectory; default its end.
+        q0: ``(6,)`` initial joint positions [rad]; default the plan at ``t_start``.
+        qd0: ``(6,)`` initial joint velocities [rad/s]; default the plan at ``t_start``.
+        check_stability: Reject a step beyond :func:`stability_bound` (default True).
+        clip_torque: Saturate the actuator torques at the robot's effort limits.
+        on_progress: Called with the number of steps just done, every ``progress_every`` steps.
+        progress_every: Steps between progress calls (and divergence checks).
+
+    Returns:
+        The simulation; ``status`` is ``"torque_limit_exceeded"`` when an actuator torque
+        exceeds its limit (``summary["torque_limit_exceeded"]`` names the joints).
+
+    Raises:
+        InputError: Bad step, gains, integrator, contact parameters or initial state.
+        StepTooLarge: The step exceeds the stability bound (an :class:`InputError`).
+        SolverFailed: The integration diverged (non-finite state or joint speed beyond
+            :data:`MAX_JOINT_SPEED`), with ``status = "diverged"``.
+    """
+    import pinocchio as pin
+
+    robot = task.robot
+    opts = task.simulation
+    integrator = getattr(opts, "integrator", "semi-implicit-euler")
+    if integrator not in INTEGRATORS:
+        raise InputError(
+            f"unknown integrator {integrator!r}; choose one of {', '.join(map(repr, INTEGRATORS))}"
+        )
+    dt = float(opts.dt if dt is None else dt)
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise InputError(f"simulation step dt must be a finite number > 0 [s], got {dt!r}")
+    kp, kd = _gain("kp", opts.kp), _gain("kd", opts.kd)
+    params = as_contact_params(task.contact)
+    wp = task.workpiece
+    tk = np.asarray(trajectory.t, dtype=float)
+    if tk.shape[0] < 2:
+        raise InputError("simulate: the trajectory needs at least two samples")
+    t0 = float(tk[0]) if t_start is None else float(t_start)
+    if not (tk[0] - 1e-12 <= t0 < tk[-1]):
+        raise InputError(f"t_start must be in [{tk[0]:g}, {tk[-1]:g}) s, got {t_start!r}")
+    t_stop = float(tk[-1]) if t_end is None else float(t_end)
+    if not (t0 < t_stop <= tk[-1] + 1e-12):
+        raise InputError(f"t_end must be in ({t0:g}, {tk[-1]:g}] s, got {t_end!r}")
+    if dt > t_stop - t0:
+        raise InputError(
+            f"simulation step dt = {dt:g} s is longer than the simulated span {t_stop - t0:g} s"
+        )
+    bound = stability_bound(robot, trajectory, params, wp, kp, kd, t_range=(t0, t_stop))
+    if check_stability:
+        bound.check(dt)
+
+    N = int(math.floor((t_stop - t0) / dt + 1e-9)) + 1
+    t = t0 + dt * np.arange(N)
+    q_r, qd_r, qdd_r = _resample(trajectory, t)
+    idx = np.clip(np.searchsorted(tk, t + 1e-12, side="right") - 1, 0, tk.shape[0] - 1)
+    arc_on = np.asarray(trajectory.arc_on, dtype=bool)[idx]
+
+    def state(x: Any, default: np.ndarray, name: str) -> np.ndarray:
+        if x is None:
+            return default.copy()
+        a = np.array(x, dtype=float)
+        if a.shape != (robot.nq,) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be {robot.nq} finite values, got {x!r}")
+        return a
+
+    q = state(q0, q_r[0], "q0")
+    v = state(qd0, qd_r[0], "qd0")
+
+    n = np.array(wp.normal, dtype=float)
+    offset = np.asarray(wp.motion.offset(t), dtype=float) * np.ones(N)
+    rate = np.asarray(wp.motion.rate(t), dtype=float) * np.ones(N)
+    # x_pen = offset(t) - (p - point) . n = c_k - n . p
+    c_list = (offset + float(np.asarray(wp.point, dtype=float) @ n)).tolist()
+    rate_list = rate.tolist()
+    law = None if params is None else scalar_law(params)
+    effort = np.asarray(robot.limits.effort, dtype=float)
+    neg_effort = -effort
+
+    # Feedforward part of the commanded acceleration: a_des = ff_k - Kp q - Kd v.
+    ff = qdd_r + kd * qd_r + kp * q_r
+    Q = np.empty((N, 6))
+    V = np.empty((N, 6))
+    TAU = np.empty((N, 6))
+    P = np.empty((N, 3))
+    X = np.empty(N)
+    XV = np.empty(N)
+    F = np.zeros(N)
+
+    model = robot.model
+    data = model.createData()
+    fid = robot.frame_id("tcp")
+    rnea, aba, jacobian = pin.rnea, pin.aba, pin.computeFrameJacobian
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    oMf = data.oMf
+    kp_, kd_ = np.array(kp), np.array(kd)
+    chunk = max(1, int(progress_every))
+    wall0 = time.perf_counter()
+    for k0 in range(0, N, chunk):
+        k1 = min(N, k0 + chunk)
+        for k in range(k0, k1):
+            tau = rnea(model, data, q, v, ff[k] - kp_ * q - kd_ * v)
+            if clip_torque:
+                np.clip(tau, neg_effort, effort, out=tau)
+            J = jacobian(model, data, q, fid, LWA)
+            p = oMf[fid].translation
+            Jn = n @ J[:3]
+            x = c_list[k] - float(n @ p)
+            xv = rate_list[k] - float(Jn @ v)
+            Q[k] = q
+            V[k] = v
+            TAU[k] = tau
+            P[k] = p
+            X[k] = x
+            XV[k] = xv
+            if law is not None and x > 0.0:
+                f = law(x, xv)
+                F[k] = f
+                a = aba(model, data, q, v, tau + f * Jn)
+            else:
+                a = aba(model, data, q, v, tau)
+            v = v + dt * a
+            q = q + dt * v
+        block = V[k0:k1]
+        wild = ~np.isfinite(block).all(axis=1) | ~np.isfinite(Q[k0:k1]).all(axis=1)
+        with np.errstate(invalid="ignore"):
+            wild |= (np.abs(block) > MAX_JOINT_SPEED).any(axis=1)
+        if wild.any():
+            bad = k0 + int(np.argmax(wild))
+            raise SolverFailed(
+                f"the simulation diverged at t = {t[bad]:.4g} s (step {bad}): joint speeds "
+                f"non-finite or above {MAX_JOINT_SPEED:g} rad/s; {bound.explain()}; "
+                "try a smaller dt",
+                status="diverged",
+            )
+        if on_progress is not None:
+            on_progress(k1 - k0)
+    wall = time.perf_counter() - wall0
+
+    p_ref = robot.fk_explicit(q_r, "tcp")[:, :3, 3]
+    summary = _summary(robot, trajectory, t, Q, q_r, P, p_ref, X, XV, F, TAU, arc_on, n, dt)
+    notes = []
+    if clip_torque:
+        saturated = np.any(np.abs(TAU) >= effort * (1 - 1e-12), axis=1)
+        summary["torque_saturated_steps"] = int(np.count_nonzero(saturated))
+        if saturated.any():
+            notes.append(
+                f"actuator torques saturated at their limits in {int(saturated.sum())} steps"
+            )
+    status = "torque_limit_exceeded" if summary["torque_limit_exceeded"] else "ok"
+    if params is None:
+        notes.append(
+            "the task has no [contact] table: simulated without contact (the plane exerts no force)"
+        )
+    elif not bound.contact_expected:
+        notes.append(
+            f"the planned TCP never comes within {CONTACT_MARGIN * 1e3:g} mm of the plane: "
+            "no contact expected"
+        )
+    if params is not None and params.law == "nonlinear" and params.exponent < 1.0:
+        notes.append(
+            "penetration exponent < 1: the contact stiffness k e x^(e-1) grows without bound as "
+            "x -> 0, so the stability bound (evaluated at the planned penetration) is optimistic"
+        )
+    arrays = dict(
+        t=t,
+        q=Q,
+        qd=V,
+        tau=TAU,
+        q_ref=q_r,
+        p_tcp=P,
+        p_ref=p_ref,
+        penetration=X,
+        penetration_rate=XV,
+        normal_force=F,
+        plane_offset=offset,
+        arc_on=arc_on,
+        normal=n,
+    )
+    for a in arrays.values():
+        a.setflags(write=False)
+    return SimulationResult(
+        **arrays,
+        dt=dt,
+        integrator=integrator,
+        kp=kp,
+        kd=kd,
+        contact=params,
+        stability=bound,
+        status=status,
+        summary=summary,
+        wall_time=wall,
+        notes=tuple(notes),
+    )
