@@ -18,11 +18,15 @@ from .errors import (
     Unreachable,
     WeldoptError,
 )
+from .contact import ContactParams
+from .dynamics import InverseDynamicsResult, inverse_dynamics
+from .ik import BRANCHES, IKBatch, IKSolutions, IterativeIKResult, nearest_representative
 from .mdh import MDHRow, fk_mdh, fk_mdh_frames, mdh_transform
 from .robot import JointLimits, LinkInertia, Robot
 from .robot_file import load_robot
 from .nlp import PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
 from .planner import SeamPlan, plan_seam
+from .sim import SimulationResult, StepTooLarge, simulate
 from .seam import Arc, Line, Seam, SeamSamples, discretize
 from .seed import BranchReport, BranchSeed, seed_branches
 from .task import Task, Workpiece, load_task
@@ -58,6 +62,19 @@ __all__ = [
     "LinkInertia",
     "Robot",
     "load_robot",
+    # inverse kinematics
+    "BRANCHES",
+    "IKSolutions",
+    "IKBatch",
+    "IterativeIKResult",
+    "nearest_representative",
+    # dynamics and simulation
+    "ContactParams",
+    "InverseDynamicsResult",
+    "inverse_dynamics",
+    "SimulationResult",
+    "StepTooLarge",
+    "simulate",
     # task and seam
     "Task",
     "Workpiece",

@@ -40,9 +40,11 @@ class BranchSeed:
             first failure hold the last good configuration).
         usable: True when every sample is reachable, within limits, regular and continuous.
         first_failure: Index of the first failing sample, or ``None``.
+        waypoint: The waypoint nearest that sample, or ``None``.
         reason: ``"unreachable"``, ``"limit"``, ``"singularity"`` or ``"discontinuity"`` (or ``""``).
         joint: 0-based joint index for ``"limit"`` and ``"discontinuity"``, else ``None``.
         detail: A sentence explaining the failure (sample, waypoint, joint, value).
+        why: The failure alone, without the sample and waypoint (``""`` when usable).
         start_distance: Weighted joint distance from home to the first sample [rad].
         min_limit_margin: Smallest distance to a joint position limit over the path, as a fraction
             of that joint's range.
@@ -53,9 +55,11 @@ class BranchSeed:
     q: np.ndarray
     usable: bool
     first_failure: int | None
+    waypoint: int | None
     reason: str
     joint: int | None
     detail: str
+    why: str
     start_distance: float
     min_limit_margin: float
     motion: float
@@ -66,6 +70,7 @@ class BranchSeed:
             "branch": self.branch,
             "usable": self.usable,
             "first_failing_sample": self.first_failure,
+            "nearest_waypoint": self.waypoint,
             "reason": self.reason,
             "joint": None if self.joint is None else f"q{self.joint + 1}",
             "detail": self.detail,
@@ -118,11 +123,10 @@ def _follow(
     N = qb.shape[0]
     q = np.empty((N, 6))
     prev = q_start
-    reason, joint, detail, fail = "", None, "", None
+    reason, joint, why, fail = "", None, "", None
     for k in range(N):
-        where = f"sample {k} (s = {samples.s[k]:.4f} m, nearest waypoint {samples.nearest_waypoint(k)})"
         if not valid[k]:
-            reason, fail, detail = "unreachable", k, f"{where}: the pose is out of reach"
+            reason, fail, why = "unreachable", k, "the pose is out of reach"
             break
         if k == 0:  # the in-range representative nearest the start configuration
             qk = nearest_representative(qb[k], prev, lim)
@@ -132,26 +136,31 @@ def _follow(
         if outside.any():
             j = int(np.flatnonzero(outside)[0])
             reason, joint, fail = "limit", j, k
-            detail = (
-                f"{where}: q{j + 1} = {np.degrees(qk[j]):.1f} deg is outside "
+            why = (
+                f"q{j + 1} = {np.degrees(qk[j]):.1f} deg is outside "
                 f"[{np.degrees(lim.position_lower[j]):.1f}, {np.degrees(lim.position_upper[j]):.1f}] deg"
             )
             break
         if abs(np.sin(qk[4])) < SINGULAR_SIN_Q5:
             reason, fail = "singularity", k
-            detail = f"{where}: wrist singularity, q5 = {np.degrees(qk[4]):.3f} deg"
+            why = f"wrist singularity, q5 = {np.degrees(qk[4]):.3f} deg"
             break
         if k > 0:
             jump = np.abs(qk - prev)
             if jump.max() > MAX_JUMP:
                 j = int(np.argmax(jump))
                 reason, joint, fail = "discontinuity", j, k
-                detail = f"{where}: q{j + 1} jumps by {np.degrees(jump[j]):.1f} deg from the previous sample"
+                why = f"q{j + 1} jumps by {np.degrees(jump[j]):.1f} deg from the previous sample"
                 break
         q[k] = qk
         prev = qk
+    detail, waypoint = "", None
     if fail is not None:
+        waypoint = samples.nearest_waypoint(fail)
         q[fail:] = prev
+        detail = (
+            f"sample {fail} (s = {samples.s[fail]:.4f} m, nearest waypoint {waypoint}): {why}"
+        )
     span = lim.position_upper - lim.position_lower
     upto = N if fail is None else max(fail, 1)
     margin = np.minimum(q[:upto] - lim.position_lower, lim.position_upper - q[:upto]) / span
@@ -160,9 +169,11 @@ def _follow(
         q=q,
         usable=fail is None,
         first_failure=fail,
+        waypoint=waypoint,
         reason=reason,
         joint=joint,
         detail=detail,
+        why=why,
         start_distance=float(np.linalg.norm(q[0] - q_start)) if fail != 0 else float("inf"),
         min_limit_margin=float(margin.min()),
         motion=float(np.abs(np.diff(q[:upto], axis=0)).sum()),

@@ -20,9 +20,14 @@ def add_robot_argument(p: argparse.ArgumentParser) -> None:
 
 def console(stderr: bool = False) -> Any:
     """A rich console (stdout, or stderr for progress and warnings)."""
+    import sys
+
     from rich.console import Console
 
-    return Console(stderr=stderr, highlight=False)
+    stream = sys.stderr if stderr else sys.stdout
+    # rich folds to 80 columns when not on a terminal; tables read better wider in logs
+    width = None if stream.isatty() else 140
+    return Console(stderr=stderr, highlight=False, width=width)
 
 
 def progress(description: str, total: int) -> Any:

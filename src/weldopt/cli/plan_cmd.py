@@ -29,17 +29,18 @@ def print_branch_report(out: object, report: object) -> None:
     from rich.table import Table
 
     t = Table(title="IK branches along the seam")
-    for c, j in (("branch", "left"), ("usable", "center"), ("start dist [rad]", "right"),
-                 ("min limit margin", "right"), ("joint motion [rad]", "right"), ("first failure", "left")):
-        t.add_column(c, justify=j)
+    t.add_column("branch", no_wrap=True)
+    t.add_column("usable", justify="center")
+    t.add_column("start dist [rad]", justify="right")
+    t.add_column("limit margin", justify="right")
+    t.add_column("first failure (sample, waypoint): why")
     for s in report.seeds:  # type: ignore[attr-defined]
         t.add_row(
             s.branch,
             "[green]yes[/]" if s.usable else "[red]no[/]",
-            f"{s.start_distance:.3f}" if s.usable else "",
-            f"{s.min_limit_margin:.1%}" if s.usable else "",
-            f"{s.motion:.3f}" if s.usable else "",
-            s.detail,
+            f"{s.start_distance:.2f}" if s.usable else "",
+            f"{s.min_limit_margin:.0%}" if s.usable else "",
+            "" if s.usable else f"#{s.first_failure}, wp {s.waypoint}: {s.why}",
         )
     out.print(t)  # type: ignore[attr-defined]
 
