@@ -30,7 +30,9 @@ from .sim import SimulationResult, StepTooLarge, simulate
 from .seam import Arc, Line, Seam, SeamSamples, discretize
 from .seed import BranchReport, BranchSeed, seed_branches
 from .task import Task, Workpiece, load_task
+from .timing import TimedPlan, time_parametrize
 from .trajectory import Trajectory
+from .verify import Verification, verify_trajectory
 from .rotations import (
     euler_zyx,
     euler_zyx_rate_matrix,
@@ -95,6 +97,11 @@ __all__ = [
     "SeamPlan",
     "plan_seam",
     "Trajectory",
+    # time law and verification
+    "TimedPlan",
+    "time_parametrize",
+    "Verification",
+    "verify_trajectory",
     # rotations
     "euler_zyx",
     "rotation_from_euler_zyx",

@@ -128,7 +128,14 @@ def run_plan(
         timed = time_parametrize(task, seam.path)
         traj = timed.trajectory
         stage("verification")
-        ver = verify_trajectory(task.robot, traj, samples=seam.samples, speed=task.speed)
+        ver = verify_trajectory(
+            task.robot,
+            traj,
+            samples=seam.samples,
+            speed=task.speed,
+            workpiece=task.workpiece,
+            steady=timed.cruise_windows,
+        )
         if not ver.ok:
             worst = ver.violations[0]
             raise LimitViolation(

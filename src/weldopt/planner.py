@@ -114,6 +114,13 @@ def plan_seam(
         best = report.best()
         assert best is not None
         chosen = [best]
+    if task.optimize.orientation == "fixed":
+        # The pose fixes the path: check the travel speed on the seed before the NLP, whose
+        # joint-increment bounds would otherwise only say "infeasible" without naming the joint.
+        from .timing import check_travel_speed
+
+        for s in chosen:
+            check_travel_speed(samples, s.q, task.speed, task.robot.limits, task.seam)
     formulation = choose_formulation(task, samples)
     if problem is None or problem.n_samples != len(samples) or problem.formulation != formulation:
         problem = build_seam_nlp(

@@ -49,3 +49,260 @@ def plot_jacobian_check(check: JacobianCheck, path: str | Path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     return save_figure(fig, path)
+
+
+# ------------------------------------------------------------------ simulation (weldopt simulate)
+if TYPE_CHECKING:
+    from .sim import SimulationResult
+
+__all__ += [
+    "SIMULATION_PLOTS",
+    "plot_simulation",
+    "plot_simulation_force",
+    "plot_simulation_penetration",
+    "plot_simulation_tracking",
+]
+
+SIMULATION_PLOTS = {
+    "force": "simulation_force.png",
+    "penetration": "simulation_penetration.png",
+    "tracking": "simulation_tracking.png",
+}
+"""File names :func:`plot_simulation` writes into its folder."""
+
+
+def _shade_arc(ax: Any, result: SimulationResult) -> None:
+    """Shade the intervals where the plan's arc is on."""
+    on = np.asarray(result.arc_on, dtype=bool)
+    if not on.any():
+        return
+    edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+    t = result.t
+    for k, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+        label = "arc on" if k == 0 else None
+        ax.axvspan(t[a], t[b - 1], color="tab:orange", alpha=0.08, lw=0, label=label)
+
+
+def plot_simulation_force(result: SimulationResult, path: str | Path) -> Path:
+    """Contact force along the plane normal against time, with the plate's offset."""
+    fig, (ax, ax2) = new_figure(2, 1, figsize=(8, 5.5), sharex=True, height_ratios=[2, 1])
+    _shade_arc(ax, result)
+    ax.plot(result.t, result.normal_force, lw=1.2, label="normal force")
+    c = result.contact
+    law = "no contact" if c is None else f"{c.law} law, k = {c.k:.3g}"
+    ax.set_ylabel("normal force [N]")
+    ax.set_title(f"Torch-plate contact force ({law}, dt = {result.dt * 1e3:g} ms)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    _shade_arc(ax2, result)
+    ax2.plot(result.t, result.plane_offset * 1e3, color="tab:green", lw=1.2)
+    ax2.set_ylabel("plate offset [mm]")
+    ax2.set_xlabel("time [s]")
+    ax2.grid(True, alpha=0.3)
+    return save_figure(fig, path)
+
+
+def plot_simulation_penetration(result: SimulationResult, path: str | Path) -> Path:
+    """Penetration of the simulated and the planned TCP into the plate, zoomed, and its rate."""
+    fig, (ax, ax1, ax2) = new_figure(3, 1, figsize=(8, 7.5), sharex=True)
+    x, x_plan = result.penetration * 1e3, result.planned_penetration * 1e3
+    _shade_arc(ax, result)
+    ax.plot(result.t, x_plan, "--", lw=1.0, color="0.4", label="planned TCP (kinematic)")
+    ax.plot(result.t, x, lw=1.2, label="simulated TCP (multibody)")
+    ax.axhline(0.0, color="k", lw=0.8)
+    top = max(float(np.max(x_plan)), float(np.max(x)), 1e-3)
+    ax.set_ylim(max(float(min(np.min(x), np.min(x_plan))), -3.0 * top) - 0.1 * top, 1.15 * top)
+    ax.set_ylabel("penetration [mm]")
+    ax.set_title("Penetration into the plate (> 0: behind the surface)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    _shade_arc(ax1, result)
+    xu = result.penetration * 1e6
+    peak = max(float(np.max(xu)), 1e-3)
+    ax1.plot(result.t, xu, lw=1.2)
+    ax1.axhline(0.0, color="k", lw=0.8)
+    ax1.set_ylim(-0.3 * peak, 1.15 * peak)
+    ax1.set_ylabel("simulated\npenetration [um]")
+    ax1.grid(True, alpha=0.3)
+    inside = result.penetration > 0
+    rate = np.where(inside, result.penetration_rate * 1e3, np.nan)
+    ax2.plot(result.t, rate, lw=1.0, color="tab:purple")
+    ax2.set_ylabel("penetration rate\nin contact [mm/s]")
+    ax2.set_xlabel("time [s]")
+    ax2.grid(True, alpha=0.3)
+    return save_figure(fig, path)
+
+
+def plot_simulation_tracking(result: SimulationResult, path: str | Path) -> Path:
+    """TCP error between the multibody simulation and the kinematic plan, and the joint error."""
+    fig, (ax, ax2) = new_figure(2, 1, figsize=(8, 5.5), sharex=True)
+    e = result.p_tcp - result.p_ref
+    en = e @ result.normal
+    e_in = np.linalg.norm(e - en[:, None] * result.normal, axis=1)
+    _shade_arc(ax, result)
+    ax.plot(result.t, np.linalg.norm(e, axis=1) * 1e3, lw=1.2, label="|error|")
+    ax.plot(result.t, en * 1e3, lw=1.0, label="along the plate normal")
+    ax.plot(result.t, e_in * 1e3, lw=1.0, label="in the plate plane")
+    ax.set_ylabel("TCP error [mm]")
+    ax.set_title("Simulated (multibody) vs planned (kinematic) TCP")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right")
+    joint_error = np.max(np.abs(result.q - result.q_ref), axis=1)
+    ax2.plot(result.t, joint_error * 1e3, lw=1.0, color="tab:red")
+    ax2.set_ylabel("max joint error [mrad]")
+    ax2.set_xlabel("time [s]")
+    ax2.grid(True, alpha=0.3)
+    return save_figure(fig, path)
+
+
+def plot_simulation(result: SimulationResult, folder: str | Path) -> dict[str, Path]:
+    """Write the force, penetration and tracking-error plots into ``folder``.
+
+    Args:
+        result: A :class:`weldopt.sim.SimulationResult`.
+        folder: Output folder (created); file names from :data:`SIMULATION_PLOTS`.
+
+    Returns:
+        ``{"force": path, "penetration": path, "tracking": path}``.
+    """
+    folder = Path(folder)
+    makers = {
+        "force": plot_simulation_force,
+        "penetration": plot_simulation_penetration,
+        "tracking": plot_simulation_tracking,
+    }
+    return {key: makers[key](result, folder / name) for key, name in SIMULATION_PLOTS.items()}
+
+
+# ------------------------------------------------------------------ time law (weldopt plan --plot)
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .trajectory import Trajectory
+
+__all__ += ["plot_joint_trajectory", "plot_tcp_speed"]
+
+_PHASE_COLORS = {"approach": "tab:blue", "weld": "tab:orange", "retract": "tab:green"}
+
+
+def _shade_phases(ax: Any, trajectory: Trajectory, labels: bool = False) -> None:
+    """Shade each phase of a trajectory (approach, weld, retract)."""
+    ph = np.asarray(trajectory.phase)
+    t = trajectory.t
+    if len(t) == 0:
+        return
+    change = np.flatnonzero(ph[1:] != ph[:-1]) + 1
+    starts = np.r_[0, change]
+    ends = np.r_[change, len(t) - 1]
+    seen: set[str] = set()
+    for a, b in zip(starts, ends, strict=True):
+        name = str(ph[a])
+        label = name if labels and name not in seen else None
+        seen.add(name)
+        ax.axvspan(t[a], t[b], color=_PHASE_COLORS.get(name, "0.5"), alpha=0.07, lw=0, label=label)
+
+
+def plot_joint_trajectory(trajectory: Trajectory, robot: Robot, path: str | Path) -> Path:
+    """Joint positions, velocities and accelerations against time, with each joint's limits.
+
+    Limits are drawn as dashed lines in the joint's colour (positions: lower and upper; velocity
+    and acceleration: +- the limit); the phases are shaded.
+
+    Args:
+        trajectory: The sampled trajectory.
+        robot: The robot (limits, joint names).
+        path: The PNG to write.
+
+    Returns:
+        ``path``.
+    """
+    fig, axes = new_figure(3, 1, figsize=(10, 9), sharex=True)
+    lim = robot.limits
+    t = trajectory.t
+    rows = (
+        (trajectory.q, "position [rad]", (lim.position_lower, lim.position_upper)),
+        (trajectory.qd, "velocity [rad/s]", (-lim.velocity, lim.velocity)),
+        (trajectory.qdd, "acceleration [rad/s²]", (-lim.acceleration, lim.acceleration)),
+    )
+    colors = [f"C{j}" for j in range(robot.nq)]
+    for r, (ax, (data, ylabel, (lo, hi))) in enumerate(zip(axes, rows, strict=True)):
+        _shade_phases(ax, trajectory, labels=(r == 0))
+        for j in range(robot.nq):
+            label = robot.joint_names[j] if r == 0 else None
+            ax.plot(t, data[:, j], color=colors[j], lw=1.1, label=label)
+            ax.axhline(lo[j], color=colors[j], ls="--", lw=0.7, alpha=0.6)
+            ax.axhline(hi[j], color=colors[j], ls="--", lw=0.7, alpha=0.6)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    # velocity/acceleration panels: keep the curves readable, the limits at the edge
+    panels = ((axes[1], trajectory.qd, lim.velocity), (axes[2], trajectory.qdd, lim.acceleration))
+    for ax, data, limit in panels:
+        top = max(float(np.abs(data).max()), 1e-9)
+        ax.set_ylim(-1.15 * max(top, float(limit.max())), 1.15 * max(top, float(limit.max())))
+    axes[0].legend(ncol=5, fontsize=8, loc="upper right")
+    axes[0].set_title("Joint trajectory (dashed: limits)")
+    axes[-1].set_xlabel("time [s]")
+    return save_figure(fig, path)
+
+
+def plot_tcp_speed(
+    trajectory: Trajectory, robot: Robot, speed: float, path: str | Path, frame: str = "tcp"
+) -> Path:
+    """TCP speed against time (from FK of the sampled positions), with the travel speed marked.
+
+    The top panel shows the whole motion, the bottom one the weld phase with the relative error
+    to the travel speed on a second axis.
+
+    Args:
+        trajectory: The sampled trajectory.
+        robot: The robot (FK).
+        speed: The travel speed [m/s].
+        path: The PNG to write.
+        frame: The robot frame whose speed is drawn.
+
+    Returns:
+        ``path``.
+    """
+    from .verify import tcp_speed
+
+    p = robot.fk(trajectory.q, frame)[:, :3, 3]
+    v = tcp_speed(p, trajectory.dt) if len(trajectory) > 2 else np.zeros(len(trajectory))
+    t = trajectory.t
+    weld = np.asarray(trajectory.phase) == "weld"
+    fig, (ax, ax2) = new_figure(2, 1, figsize=(10, 7))
+    _shade_phases(ax, trajectory, labels=True)
+    ax.plot(t, v * 1e3, lw=1.1, color="k", label="TCP speed (FK)")
+    label = f"travel speed {speed * 1e3:g} mm/s"
+    ax.axhline(speed * 1e3, color="tab:red", ls="--", lw=1, label=label)
+    ax.set_ylabel("speed [mm/s]")
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title("TCP speed")
+    if np.any(weld):
+        tw, vw = t[weld], v[weld]
+        ax2.plot(tw, vw * 1e3, lw=1.1, color="k", label="TCP speed")
+        ax2.axhline(speed * 1e3, color="tab:red", ls="--", lw=1, label="travel speed")
+        arc = np.asarray(trajectory.arc_on, dtype=bool)[weld]
+        if arc.any():
+            top = speed * 1e3 * 1.1
+            ax2.fill_between(
+                tw, 0, top, where=arc, color="tab:orange", alpha=0.08, lw=0, label="arc on"
+            )
+        ax2.set_ylim(0, max(speed, float(vw.max())) * 1e3 * 1.1)
+        from .verify import _steady_mask
+
+        steady = _steady_mask(weld, v, speed, t, None, trajectory.dt)[weld]
+        if steady.any():
+            ax3 = ax2.twinx()
+            err = np.where(steady, (vw - speed) / speed * 1e6, np.nan)
+            label = "error on the steady samples [ppm]"
+            ax3.plot(tw, err, ".", ms=1.5, color="tab:blue", alpha=0.7, label=label)
+            ax3.set_ylabel("relative error [ppm]", color="tab:blue")
+            span = max(float(np.nanmax(np.abs(err))), 1.0)
+            ax3.set_ylim(-1.5 * span, 1.5 * span)
+            ax3.legend(fontsize=8, loc="lower right")
+    ax2.set_xlabel("time [s] (weld phase)")
+    ax2.set_ylabel("speed [mm/s]")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper left")
+    return save_figure(fig, path)

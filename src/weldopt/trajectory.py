@@ -38,6 +38,8 @@ class Trajectory:
         arc_on: ``(K,)`` True while the welding arc is on.
         s: ``(K,)`` seam arc length reached [m] (0 before the weld, the seam length after), or
             NaN where not on the seam.
+        qddd: ``(K, 6)`` joint jerks [rad/s^3], when the time law provides them (not written to
+            the CSV; :meth:`read_csv` leaves it ``None``).
     """
 
     t: np.ndarray
@@ -47,6 +49,7 @@ class Trajectory:
     phase: np.ndarray
     arc_on: np.ndarray
     s: np.ndarray | None = None
+    qddd: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         K = np.shape(self.t)[0]
@@ -68,6 +71,12 @@ class Trajectory:
         object.__setattr__(self, "arc_on", np.asarray(self.arc_on, dtype=bool))
         if self.s is not None:
             object.__setattr__(self, "s", np.asarray(self.s, dtype=float))
+        if self.qddd is not None:
+            j = np.array(self.qddd, dtype=float)
+            if j.shape != (K, 6) or not np.all(np.isfinite(j)):
+                raise InputError(f"Trajectory.qddd must be finite, shape {(K, 6)}, got {j.shape}")
+            j.setflags(write=False)
+            object.__setattr__(self, "qddd", j)
         if K >= 2 and np.any(np.diff(self.t) <= 0):
             raise InputError("Trajectory.t must be strictly increasing")
 

@@ -1,0 +1,110 @@
+"""``weldopt plan``: files written on success, none left on failure, errors on bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from weldopt.cli import main
+from weldopt.errors import Infeasible
+from weldopt.planner import plan_seam
+from weldopt.task import load_task
+from weldopt.trajectory import Trajectory
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan")
+    assert main(["plan", "--out", str(out), "--plot"]) == 0
+    return out
+
+
+def test_plan_writes_the_documented_files(planned):
+    with open(planned / "path.csv") as fh:
+        header = next(csv.reader(fh))
+    assert header == ["s", "q1", "q2", "q3", "q4", "q5", "q6"]
+    with open(planned / "trajectory.csv") as fh:
+        header = next(csv.reader(fh))
+    assert header[:7] == ["t", "q1", "q2", "q3", "q4", "q5", "q6"]
+    report = json.loads((planned / "report.json").read_text())
+    assert report["status"] == "ok"
+    assert report["ipopt_status"] == "Solve_Succeeded"
+    for key in ("branch", "max_position_error_m", "max_orientation_error_rad", "iterations", "solve_time_s", "branches"):
+        assert key in report
+    assert report["max_position_error_m"] <= 1e-6 and report["max_orientation_error_rad"] <= 1e-6
+    assert len(report["branches"]) == 8
+    for png in ("joints.png", "tcp_speed.png"):
+        assert (planned / png).stat().st_size > 10_000
+
+
+def test_written_path_reaches_the_seam(planned):
+    task = load_task()
+    data = np.loadtxt(planned / "path.csv", delimiter=",", skiprows=1)
+    s, q = data[:, 0], data[:, 1:]
+    smp = task.samples()
+    np.testing.assert_allclose(s, smp.s, atol=1e-12)
+    T = task.robot.fk(q, "tcp")
+    assert np.linalg.norm(T[:, :3, 3] - smp.p, axis=1).max() <= 1e-6
+
+
+def test_written_trajectory_respects_limits_by_finite_differences(planned):
+    traj = Trajectory.read_csv(planned / "trajectory.csv")
+    lim = load_task().robot.limits
+    dt = traj.dt
+    v = np.diff(traj.q, axis=0) / dt
+    a = np.diff(traj.q, 2, axis=0) / dt**2
+    assert np.all(np.abs(v) <= lim.velocity * (1 + 1e-6))
+    assert np.all(np.abs(a) <= lim.acceleration * (1 + 1e-6))
+    assert set(np.unique(traj.phase)) == {"approach", "weld", "retract"}
+
+
+def _task_with(tmp_path, old, new, name="task.toml"):
+    text = (EXAMPLES / "seam_line.toml").read_text()
+    assert old in text
+    p = tmp_path / name
+    p.write_text(text.replace(old, new))
+    return p
+
+
+def test_failed_plan_leaves_no_plan_files(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    for stale in ("path.csv", "trajectory.csv", "report.json"):
+        (out / stale).write_text("old result")
+    task = _task_with(tmp_path, "[0.6, 0.2, 0.1]]", "[0.6, 0.2, 0.1], [0.6, 0.9, 0.1]]")
+    assert main(["plan", str(task), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "out of reach" in err and "waypoint" in err
+    assert not any((out / f).exists() for f in ("path.csv", "trajectory.csv", "report.json"))
+
+
+def test_infeasible_speed_names_the_joint_and_a_feasible_speed(tmp_path, capsys):
+    task = _task_with(tmp_path, "speed = 0.01 ", "speed = 5.0 ")
+    with pytest.raises(Infeasible) as info:
+        plan_seam(load_task(task))
+    err = info.value
+    assert err.joint is not None and f"q{err.joint + 1}" in str(err)
+    assert 0 < err.feasible < 5.0
+    assert f"{err.feasible:.6g}" in str(err)
+    out = tmp_path / "o"
+    assert main(["plan", str(task), "--out", str(out)]) == 1
+    assert "highest feasible speed" in capsys.readouterr().err
+    assert not (out / "path.csv").exists()
+
+
+def test_bad_task_file_exits_nonzero_naming_the_field(tmp_path, capsys):
+    task = _task_with(tmp_path, "step = 0.002", "step = -1")
+    assert main(["plan", str(task), "--out", str(tmp_path / "o")]) == 1
+    assert "seam.step" in capsys.readouterr().err
+
+
+def test_all_branches_prints_the_comparison(tmp_path, capsys):
+    assert main(["plan", str(EXAMPLES / "seam_torch.toml"), "--all-branches", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "solved branches" in text and "<- chosen" in text
