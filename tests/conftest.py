@@ -1,4 +1,4 @@
-"""Shared fixtures: the bundled robot, a seeded generator, a second table, configuration sampling."""
+"""Shared fixtures: the bundled robot, a seeded generator, a second table, sampling in limits."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ SEED = 20240613
 
 
 def _course_rows(l1: float = 0.5, l2: float = 0.4) -> list[tuple[float, float, float, float]]:
-    """The course's modified-DH table as ``(alpha, d, theta_offset, r)`` tuples, typed from the slides."""
+    """The course's modified-DH table as ``(alpha, d, theta_offset, r)`` tuples, from the slides."""
     return [
         (0.0, 0.0, 0.0, 0.0),
         (-math.pi / 2, 0.0, 0.0, 0.0),
@@ -59,7 +59,7 @@ def course_rows() -> Callable[..., list[tuple[float, float, float, float]]]:
 
 @pytest.fixture(scope="session")
 def make_robot() -> Callable[..., Robot]:
-    """``make_robot(l1, l2, **options)``: the course arm with other lengths, via ``Robot.from_mdh``."""
+    """``make_robot(l1, l2, **options)``: the course arm with other lengths (``Robot.from_mdh``)."""
 
     def make(l1: float = 0.7, l2: float = 0.3, **options: object) -> Robot:
         options.setdefault("name", f"course_l1_{l1:g}_l2_{l2:g}")

@@ -7,7 +7,7 @@ angles returned by the course's formulas::
     alpha = atan2(r21 / cos(beta), r11 / cos(beta))
     gamma = atan2(r32 / cos(beta), r33 / cos(beta))
 
-so ``beta`` is in ``[-pi/2, pi/2]`` and ``alpha``, ``gamma`` in ``(-pi, pi]``. The angles are
+so ``beta`` is in ``[-pi/2, pi/2]`` and ``alpha``, ``gamma`` in ``[-pi, pi]``. The angles are
 undefined when ``cos(beta)`` vanishes; :func:`euler_zyx` raises :class:`EulerSingularity` when
 ``cos(beta) < EULER_COS_BETA_TOL``.
 """

@@ -1,0 +1,73 @@
+"""``weldopt view DIR``: play a plan folder's trajectory in the browser, or write it as HTML."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentParser:
+    """Register the subcommand."""
+    p = sub.add_parser(
+        name,
+        help="play a plan's trajectory in the browser (Meshcat), or write it as one HTML file",
+        description="Play the trajectory of a 'weldopt plan' output folder as a Meshcat "
+        "animation: the robot, its torch, the workpiece plate, the seam and the planned TCP path. "
+        "Without --zmq-url a meshcat server bound to 127.0.0.1 is started, its URL printed, and "
+        "it is stopped on Ctrl-C. With --html the scene and animation are written to one HTML "
+        "file that needs no server.",
+    )
+    p.add_argument("dir", metavar="DIR", help="plan output folder (report.json, trajectory.csv)")
+    p.add_argument(
+        "--zmq-url",
+        metavar="URL",
+        help="push the scene to a running meshcat-server (e.g. tcp://127.0.0.1:6000) and return",
+    )
+    p.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a self-contained HTML file and exit (no server left running)",
+    )
+    p.add_argument(
+        "--open-seconds",
+        type=float,
+        metavar="S",
+        help="stop the server after S seconds instead of waiting for Ctrl-C",
+    )
+    p.add_argument(
+        "--fps", type=float, default=30.0, help="animation frames per second (default 30)"
+    )
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the plan folder, then serve it or write the HTML."""
+    import math
+
+    from weldopt.errors import InputError
+    from weldopt.outputs import load_plan_dir
+    from weldopt.viewer import serve_and_play, write_html
+
+    if not (math.isfinite(args.fps) and args.fps > 0):
+        raise InputError(f"--fps must be > 0, got {args.fps}")
+    if args.open_seconds is not None and not (
+        math.isfinite(args.open_seconds) and args.open_seconds >= 0
+    ):
+        raise InputError(f"--open-seconds must be >= 0, got {args.open_seconds}")
+    plan = load_plan_dir(args.dir)
+    robot = plan.task.robot
+    if args.html:
+        path = write_html(
+            args.html, robot, plan.trajectory, plan.task, fps=args.fps, zmq_url=args.zmq_url
+        )
+        size = path.stat().st_size / 1e6
+        print(f"viewer: wrote {path} ({size:.1f} MB, {plan.trajectory.duration:.1f} s animation)")
+        return 0
+    serve_and_play(
+        robot,
+        plan.trajectory,
+        plan.task,
+        zmq_url=args.zmq_url,
+        fps=args.fps,
+        open_seconds=args.open_seconds,
+    )
+    return 0

@@ -1,0 +1,522 @@
+"""What the viewer draws, as plain data: shapes, their frames, poses and colours.
+
+Everything drawn comes from this module, so the viewer (:mod:`weldopt.viewer`) and later users
+(the simulation's playback, which moves the plate) share one geometry and one palette. Nothing
+here imports meshcat; the shapes are small frozen dataclasses and the poses numpy arrays.
+
+Frames a :class:`Visual` can be attached to:
+
+- ``"world"``: the robot's base frame 0;
+- ``"link1"`` ... ``"link6"``: joint frame ``i`` of the modified-DH table (``T_0_i``), the
+  same names as the body frames of :attr:`weldopt.Robot.model`;
+- ``"workpiece"``: frame 0 translated by ``offset(t) * normal``, the plate's motion along its
+  normal (:class:`weldopt.task.PlaneMotion`); the plate and the seam ride on it.
+
+Robot geometry, generated from the DH table only:
+
+- a **link** cylinder between successive joint origins ``o_{i-1}`` and ``o_i`` (skipped where
+  they coincide), fixed in frame ``i-1`` (the origin of frame ``i`` in frame ``i-1`` does not
+  depend on ``q_i``);
+- a **joint housing** cylinder on each joint axis ``z_i`` at ``o_i``;
+- a **base** pedestal below frame 0, and a **torch** whose tip is the TCP: a nozzle along the tool
+  axis ``z_tcp`` ending at the TCP, and a body from the flange to the nozzle; when the tool
+  reaches less than ``torch_length`` in front of the flange (the identity tool of the course
+  included), the body is instead ``torch_length`` long behind the TCP along ``-z_tcp``.
+
+Shapes are centred on their own frame; cylinders and cones have their axis along local ``z``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .errors import InputError
+from .mdh import fk_mdh_frames, mdh_transform
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .task import Workpiece
+
+__all__ = [
+    "Box",
+    "Cylinder",
+    "Cone",
+    "Sphere",
+    "Polyline",
+    "Shape",
+    "Visual",
+    "SceneStyle",
+    "DEFAULT_STYLE",
+    "FRAMES",
+    "robot_visuals",
+    "plate_visual",
+    "seam_visual",
+    "path_visual",
+    "frame_poses",
+    "workpiece_pose",
+    "visual_pose",
+    "tcp_path",
+    "tube_mesh",
+    "rgb",
+]
+
+FRAMES = ("world", "link1", "link2", "link3", "link4", "link5", "link6", "workpiece")
+"""Frames a visual can be attached to (see the module docstring)."""
+
+
+# ----------------------------------------------------------------------------- shapes
+@dataclass(frozen=True)
+class Box:
+    """A box centred on its frame.
+
+    Attributes:
+        size: ``(3,)`` edge lengths along local x, y, z [m].
+    """
+
+    size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylinder centred on its frame, axis along local z.
+
+    Attributes:
+        radius: [m].
+        length: Length along z [m]; it spans ``z in [-length/2, length/2]``.
+    """
+
+    radius: float
+    length: float
+
+
+@dataclass(frozen=True)
+class Cone:
+    """A truncated cone centred on its frame, axis along local z.
+
+    Attributes:
+        radius_base: Radius at ``z = -length/2`` [m].
+        radius_tip: Radius at ``z = +length/2`` [m] (0 for a sharp cone).
+        length: Length along z [m].
+    """
+
+    radius_base: float
+    radius_tip: float
+    length: float
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere centred on its frame.
+
+    Attributes:
+        radius: [m].
+    """
+
+    radius: float
+
+
+@dataclass(frozen=True)
+class Polyline:
+    """A line through points given in the visual's frame, drawn as a thin tube.
+
+    Attributes:
+        points: ``(N, 3)`` vertices [m], ``N >= 2``.
+        radius: Tube radius [m]; 0 draws a 1-pixel line.
+    """
+
+    points: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        p = np.array(self.points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
+            raise InputError(f"a polyline needs (N >= 2, 3) finite points [m], got shape {p.shape}")
+        p.setflags(write=False)
+        object.__setattr__(self, "points", p)
+
+
+Shape = Box | Cylinder | Cone | Sphere | Polyline
+"""Any drawable shape."""
+
+
+@dataclass(frozen=True)
+class Visual:
+    """One drawn object: a shape rigidly attached to a frame.
+
+    Attributes:
+        name: Unique name (also the last element of its viewer path).
+        frame: The frame it is attached to, one of :data:`FRAMES`.
+        pose: ``(4, 4)`` pose of the shape in that frame, ``T_frame_visual``.
+        shape: The shape.
+        color: ``0xRRGGBB``.
+        opacity: 1 for opaque.
+    """
+
+    name: str
+    frame: str
+    pose: np.ndarray
+    shape: Shape
+    color: int
+    opacity: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.frame not in FRAMES:
+            raise InputError(
+                f"visual {self.name!r}: unknown frame {self.frame!r}; choose one of {FRAMES}"
+            )
+        T = np.array(self.pose, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise InputError(f"visual {self.name!r}: pose must be a finite (4, 4) array")
+        T.setflags(write=False)
+        object.__setattr__(self, "pose", T)
+
+
+# ----------------------------------------------------------------------------- style
+@dataclass(frozen=True)
+class SceneStyle:
+    """Sizes [m] and colours (``0xRRGGBB``) of the drawn scene; sized for a ~1 m arm.
+
+    Attributes:
+        link_radius: Radius of the link cylinders [m].
+        joint_radius: Radius of the housings of joints 1-3 [m].
+        joint_length: Length of the housings of joints 1-3 [m].
+        wrist_scale: Size of the wrist housings (joints 4-6) relative to joints 1-3.
+        base_radius: Radius of the pedestal [m].
+        base_height: Height of the pedestal below frame 0 [m].
+        torch_length: Shortest drawn torch, nozzle included [m]: a tool reaching less than
+            this in front of the flange (e.g. the identity tool) gets a torch this long behind
+            the TCP.
+        torch_radius: Radius of the torch body [m].
+        nozzle_length: Length of the nozzle, ending at the TCP [m].
+        nozzle_tip_radius: Radius of the nozzle at the TCP [m].
+        seam_radius: Radius of the seam tube [m].
+        path_radius: Radius of the planned-TCP-path tube [m] (thinner than the seam: where the
+            path follows the seam it disappears inside it).
+        robot_color: Links and joint housings.
+        base_color: Pedestal.
+        torch_color: Torch body.
+        nozzle_color: Nozzle.
+        plate_color: Workpiece plate.
+        seam_color: Seam.
+        path_color: Planned TCP path.
+    """
+
+    link_radius: float = 0.045
+    joint_radius: float = 0.06
+    joint_length: float = 0.14
+    wrist_scale: float = 0.7
+    base_radius: float = 0.1
+    base_height: float = 0.35
+    torch_length: float = 0.14
+    torch_radius: float = 0.016
+    nozzle_length: float = 0.04
+    nozzle_tip_radius: float = 0.007
+    seam_radius: float = 0.004
+    path_radius: float = 0.0025
+    robot_color: int = 0xE8751A
+    base_color: int = 0x4A4A4A
+    torch_color: int = 0x2E2E2E
+    nozzle_color: int = 0xC8C8C8
+    plate_color: int = 0x9AA3AD
+    seam_color: int = 0xD62728
+    path_color: int = 0x18B83A
+
+
+DEFAULT_STYLE = SceneStyle()
+"""The default sizes and palette."""
+
+
+def rgb(color: int) -> np.ndarray:
+    """``0xRRGGBB`` as a ``(3,)`` uint8 array ``[r, g, b]``."""
+    return np.array([(color >> 16) & 0xFF, (color >> 8) & 0xFF, color & 0xFF], dtype=np.uint8)
+
+
+# ----------------------------------------------------------------------------- small geometry
+def _pose(R: np.ndarray, p: np.ndarray | Sequence[float]) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def _frame_from_axis(z: np.ndarray | Sequence[float], hint: np.ndarray | None = None) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``z`` (first column near ``hint``)."""
+    z = np.asarray(z, dtype=float)
+    z = z / np.linalg.norm(z)
+    h = np.array([1.0, 0.0, 0.0]) if hint is None else np.asarray(hint, dtype=float)
+    if abs(float(h @ z)) > 0.9:
+        h = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    x = h - (h @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """Pose of a z-axis shape spanning the segment ``a -> b``, and its length."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    v = b - a
+    length = float(np.linalg.norm(v))
+    return _pose(_frame_from_axis(v), (a + b) / 2.0), length
+
+
+# ----------------------------------------------------------------------------- the robot
+def robot_visuals(robot: Robot, style: SceneStyle = DEFAULT_STYLE) -> tuple[Visual, ...]:
+    """The robot's geometry, generated from its modified-DH rows and tool.
+
+    Args:
+        robot: The robot.
+        style: Sizes and colours.
+
+    Returns:
+        Visuals named ``base``, ``link{i}`` (between the origins of frames ``i-1`` and ``i``,
+        attached to frame ``i-1``; only where they are apart), ``joint{i}`` (the housing of
+        joint ``i`` on ``z_i``, attached to ``link{i}``), ``torch`` and ``nozzle`` (attached
+        to ``link6``).
+    """
+    out: list[Visual] = []
+    s = style
+    # Pedestal below frame 0, up to the bottom of the first housing.
+    top = -s.joint_length / 2.0
+    out.append(
+        Visual(
+            "base",
+            "world",
+            _pose(_frame_from_axis([0, 0, 1]), [0.0, 0.0, (top - s.base_height) / 2.0]),
+            Cylinder(s.base_radius, s.base_height + top),
+            s.base_color,
+        )
+    )
+    shared = 0  # how many earlier joints share the current joint's origin
+    for i, row in enumerate(robot.rows, start=1):
+        # Origin of frame i in frame i-1: [d, -r sin(alpha), r cos(alpha)], independent of q_i.
+        o = mdh_transform(row, 0.0)[:3, 3]
+        parent = "world" if i == 1 else f"link{i - 1}"
+        if np.linalg.norm(o) > 1e-9:
+            T, length = _segment_pose(np.zeros(3), o)
+            out.append(
+                Visual(f"link{i}", parent, T, Cylinder(s.link_radius, length), s.robot_color)
+            )
+            shared = 0
+        elif i > 1:
+            shared += 1
+        # Housings of joints sharing an origin are nested, each 15 % thinner than the one before.
+        scale = (1.0 if i <= 3 else s.wrist_scale) * 0.85**shared
+        out.append(
+            Visual(
+                f"joint{i}",
+                f"link{i}",
+                np.eye(4),
+                Cylinder(
+                    s.joint_radius * scale, s.joint_length * (1.0 if i <= 3 else s.wrist_scale)
+                ),
+                s.robot_color,
+            )
+        )
+    out.extend(_torch_visuals(robot.T_6_tcp, s))
+    return tuple(out)
+
+
+def _torch_visuals(T_6_tcp: np.ndarray, s: SceneStyle) -> list[Visual]:
+    """Nozzle ending at the TCP along ``z_tcp``; body from the flange (or from behind the TCP)."""
+    p_tip = T_6_tcp[:3, 3]
+    z_tcp = T_6_tcp[:3, 2]
+    R_noz = T_6_tcp[:3, :3]
+    p_noz = p_tip - z_tcp * s.nozzle_length  # base of the nozzle
+    nozzle = Visual(
+        "nozzle",
+        "link6",
+        _pose(R_noz, p_tip - z_tcp * s.nozzle_length / 2.0),
+        Cone(s.torch_radius, s.nozzle_tip_radius, s.nozzle_length),
+        s.nozzle_color,
+    )
+    # The body starts at the flange origin, or (tool shorter than the torch) behind the nozzle.
+    if np.linalg.norm(p_noz) >= s.torch_length - s.nozzle_length and (p_noz @ z_tcp) > 0.0:
+        start = np.zeros(3)
+    else:
+        start = p_tip - z_tcp * s.torch_length
+    T, length = _segment_pose(start, p_noz)
+    body = Visual("torch", "link6", T, Cylinder(s.torch_radius, length), s.torch_color)
+    return [body, nozzle]
+
+
+# ----------------------------------------------------------------------------- the workpiece
+def _plate_rotation(normal: np.ndarray) -> np.ndarray:
+    """Plate axes: x along the width, y along the height, z the normal.
+
+    The height axis is world z projected onto the plate (a wall's height is vertical); for a
+    horizontal plate it is world x projected instead.
+    """
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    up = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    y = up - (up @ n) * n
+    y /= np.linalg.norm(y)
+    return np.column_stack([np.cross(y, n), y, n])
+
+
+def plate_visual(
+    workpiece: Workpiece, style: SceneStyle = DEFAULT_STYLE, center: np.ndarray | None = None
+) -> Visual:
+    """The plate: a thin box whose front face lies in the plane, attached to ``"workpiece"``.
+
+    The box is ``size[0]`` wide, ``size[1]`` high and ``thickness`` deep, behind the surface
+    (on the side opposite the normal). Its width runs horizontally and its height along world z
+    projected onto the plate (world x for a horizontal plate).
+
+    Args:
+        workpiece: The workpiece.
+        style: Colours.
+        center: Point ``(3,)`` [m, frame 0] the plate's face is centred on, projected onto the
+            plane; ``None`` for ``workpiece.point``.
+
+    Returns:
+        The visual ``"plate"``.
+    """
+    R = _plate_rotation(workpiece.normal)
+    n = R[:, 2]
+    p0 = np.asarray(workpiece.point, dtype=float)
+    c = p0 if center is None else np.asarray(center, dtype=float)
+    c = c - ((c - p0) @ n) * n
+    w, h = (float(v) for v in workpiece.size)
+    return Visual(
+        "plate",
+        "workpiece",
+        _pose(R, c - n * workpiece.thickness / 2.0),
+        Box((w, h, float(workpiece.thickness))),
+        style.plate_color,
+    )
+
+
+def seam_visual(points: np.ndarray, style: SceneStyle = DEFAULT_STYLE) -> Visual:
+    """The seam through ``points`` ``(N, 3)`` [m, frame 0], riding on the ``"workpiece"`` frame."""
+    return Visual(
+        "seam", "workpiece", np.eye(4), Polyline(points, style.seam_radius), style.seam_color
+    )
+
+
+def path_visual(points: np.ndarray, style: SceneStyle = DEFAULT_STYLE) -> Visual:
+    """The planned TCP path through ``points`` ``(N, 3)`` [m], fixed in frame 0 (``"world"``)."""
+    return Visual("path", "world", np.eye(4), Polyline(points, style.path_radius), style.path_color)
+
+
+# ----------------------------------------------------------------------------- poses
+def frame_poses(robot: Robot, q: np.ndarray) -> dict[str, np.ndarray]:
+    """Poses of the robot's frames in frame 0.
+
+    Args:
+        robot: The robot.
+        q: ``(6,)`` or ``(N, 6)`` joint positions [rad].
+
+    Returns:
+        ``{"world": I, "link1": T_0_1, ..., "link6": T_0_6}``, each ``(4, 4)`` or ``(N, 4, 4)``.
+    """
+    qa = np.asarray(q, dtype=float)
+    if qa.shape[-1:] != (robot.nq,) or qa.ndim > 2 or not np.all(np.isfinite(qa)):
+        raise InputError(
+            f"q must be finite with shape ({robot.nq},) or (N, {robot.nq}), got {qa.shape}"
+        )
+    frames = fk_mdh_frames(robot.rows, qa)
+    out = {"world": np.broadcast_to(np.eye(4), qa.shape[:-1] + (4, 4)).copy()}
+    out.update({f"link{i + 1}": T for i, T in enumerate(frames)})
+    return out
+
+
+def workpiece_pose(workpiece: Workpiece, t: np.ndarray | float = 0.0) -> np.ndarray:
+    """Pose of the ``"workpiece"`` frame: a translation by ``offset(t) * normal``.
+
+    Args:
+        workpiece: The workpiece.
+        t: Time [s], scalar or ``(N,)``.
+
+    Returns:
+        ``(4, 4)`` or ``(N, 4, 4)``.
+    """
+    off = np.asarray(workpiece.motion.offset(t), dtype=float)
+    T = np.broadcast_to(np.eye(4), off.shape + (4, 4)).copy()
+    T[..., :3, 3] = off[..., None] * np.asarray(workpiece.normal, dtype=float)
+    return T
+
+
+def visual_pose(visual: Visual, frames: dict[str, np.ndarray]) -> np.ndarray:
+    """World pose ``T_0_visual`` of a visual, given the poses of the frames.
+
+    Args:
+        visual: The visual.
+        frames: Frame name -> ``(4, 4)`` or ``(N, 4, 4)`` pose in frame 0 (from
+            :func:`frame_poses`, plus ``"workpiece"`` from :func:`workpiece_pose` if needed).
+
+    Returns:
+        ``(4, 4)`` or ``(N, 4, 4)``.
+    """
+    try:
+        T = frames[visual.frame]
+    except KeyError:
+        raise InputError(
+            f"visual {visual.name!r} is attached to {visual.frame!r}, which was not given"
+        ) from None
+    return T @ visual.pose
+
+
+def tcp_path(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """TCP positions ``p_0_tcp`` ``(N, 3)`` [m] for configurations ``q`` ``(N, 6)`` [rad]."""
+    T = frame_poses(robot, np.atleast_2d(q))["link6"] @ robot.T_6_tcp
+    return T[:, :3, 3]
+
+
+def tube_mesh(points: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """A triangle mesh of a tube of constant radius along a polyline (open ends).
+
+    The cross-section frames are propagated along the line (parallel transport), so the tube does
+    not twist; repeated points are dropped.
+
+    Args:
+        points: ``(N, 3)`` vertices [m], ``N >= 2``.
+        radius: [m], > 0.
+        sides: Vertices of the cross-section, >= 3.
+
+    Returns:
+        ``vertices`` ``(M * sides, 3)`` [m] and ``faces`` ``(2 * (M - 1) * sides, 3)`` (int
+        indices, counter-clockwise seen from outside), ``M`` the number of distinct points.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InputError(f"points must have shape (N, 3), got {p.shape}")
+    if not (math.isfinite(radius) and radius > 0.0) or sides < 3:
+        raise InputError(f"need radius > 0 and sides >= 3, got {radius!r}, {sides!r}")
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-12])
+    p = p[keep]
+    if p.shape[0] < 2:
+        raise InputError("a tube needs at least two distinct points")
+    seg = np.diff(p, axis=0)
+    seg /= np.linalg.norm(seg, axis=1)[:, None]
+    # Vertex tangents: mean of the adjacent segment directions.
+    tan = np.vstack([seg[:1], seg[:-1] + seg[1:], seg[-1:]])
+    bad = np.linalg.norm(tan, axis=1) < 1e-9
+    tan[bad] = np.vstack([seg, seg[-1:]])[bad]
+    tan /= np.linalg.norm(tan, axis=1)[:, None]
+    normal = _frame_from_axis(tan[0])[:, 0]
+    ang = 2.0 * math.pi * np.arange(sides) / sides
+    verts = np.empty((p.shape[0], sides, 3))
+    for k in range(p.shape[0]):
+        t = tan[k]
+        normal = normal - (normal @ t) * t
+        nn = np.linalg.norm(normal)
+        normal = _frame_from_axis(t)[:, 0] if nn < 1e-9 else normal / nn
+        binormal = np.cross(t, normal)
+        verts[k] = p[k] + radius * (np.cos(ang)[:, None] * normal + np.sin(ang)[:, None] * binormal)
+    m = p.shape[0]
+    i = np.arange(m - 1)[:, None] * sides
+    j = np.arange(sides)[None, :]
+    a = i + j
+    b = i + (j + 1) % sides
+    c = a + sides
+    d = b + sides
+    faces = np.concatenate(
+        [np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)]
+    )
+    return verts.reshape(-1, 3), faces.astype(np.int64)
