@@ -351,12 +351,14 @@ def test_a_killed_viewer_leaves_no_server_behind():
     code = (
         "import time\n"
         "from weldopt.viewer import MeshcatServer\n"
-        "print(MeshcatServer.start().pid, flush=True)\n"
+        "s = MeshcatServer.start()\n"
+        "print(s.pid, s.log_path, flush=True)\n"
         "time.sleep(60)\n"
     )
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
-        pid = int(parent.stdout.readline())
+        pid_text, log = parent.stdout.readline().split()
+        pid = int(pid_text)
     finally:
         parent.kill()  # SIGKILL: no finalizer runs in the parent
         parent.wait()
@@ -364,6 +366,7 @@ def test_a_killed_viewer_leaves_no_server_behind():
     deadline = time.monotonic() + 10.0
     while _pid_alive(pid) and time.monotonic() < deadline:
         time.sleep(0.05)
+    Path(log).unlink(missing_ok=True)  # the killed parent could not delete the server's log
     if _pid_alive(pid):
         os.kill(pid, 15)
         pytest.fail(f"meshcat server {pid} outlived the process that started it")
