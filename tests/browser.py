@@ -410,64 +410,46 @@ def shows_robot(img: np.ndarray, color: int) -> bool:
 
 
 # ----------------------------------------------------------------------------- docs screenshot
-def docs_screenshot(out: str | Path, size: tuple[int, int] = (1200, 800)) -> Path:
-    """Render the bundled example (robot mid-seam, plate, seam, path) to a PNG with Chromium.
+def docs_screenshot(
+    out: str | Path, size: tuple[int, int] = (1200, 800), at: float = 1 / 3
+) -> Path:
+    """Plan the bundled example and render it with Chromium to a PNG.
 
-    The trajectory is a stand-in until ``weldopt plan`` exists: home, straight in joint space
-    to the seam start, along the seam by damped least squares, and back home.
+    The robot is shown a fraction ``at`` of the way through the weld phase, with the plate, the
+    seam and the planned TCP path, from the viewer's default camera.
     """
     from PIL import Image
 
+    from weldopt.pipeline import run_plan
     from weldopt.scene import tcp_path
     from weldopt.task import load_task
     from weldopt.viewer import Viewer
 
-    task = load_task()
-    robot = task.robot
-    seam_q = _seam_configurations(task)
-    q = np.vstack(
-        [np.linspace(robot.home, seam_q[0], 60), seam_q, np.linspace(seam_q[-1], robot.home, 60)]
-    )
     exe = find_chromium()
     if exe is None:
         raise BrowserError("Chromium not found (set WELDOPT_CHROMIUM)")
-    with Viewer(robot) as viewer:
-        viewer.add_task(task)
-        viewer.add_path(tcp_path(robot, q))
-        viewer.show(seam_q[len(seam_q) // 3])
-        html = viewer.to_html()
-    with tempfile.TemporaryDirectory() as tmp, Chromium(exe) as browser:
-        f = Path(tmp) / "scene.html"
-        f.write_text(html)
-        page = browser.open(f.as_uri(), size)
-        page.wait_for(VIEWER_READY_JS)
-        page.wait_for(MESH_COUNT_JS + " >= 10")
-        page.frames(5)
-        img = page.screenshot()
+    task = load_task()
+    with tempfile.TemporaryDirectory() as tmp:
+        traj = run_plan(task, Path(tmp) / "plan").timed.trajectory
+        weld = np.flatnonzero(traj.phase == "weld")
+        q_shown = traj.q[weld[int(at * (len(weld) - 1))]]
+        with Viewer(task.robot) as viewer:
+            viewer.add_task(task)
+            viewer.add_path(tcp_path(task.robot, traj.q))
+            viewer.show(q_shown)
+            html = viewer.to_html()
+        with Chromium(exe) as browser:
+            f = Path(tmp) / "scene.html"
+            f.write_text(html)
+            page = browser.open(f.as_uri(), size)
+            page.wait_for(VIEWER_READY_JS)
+            page.wait_for(MESH_COUNT_JS + " >= 10")
+            page.frames(5)
+            img = page.screenshot()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(img).save(out, optimize=True)
     return out
-
-
-def _seam_configurations(task: Any, every: int = 5) -> np.ndarray:
-    """Joint positions along the seam, by damped least squares from the robot's home."""
-    import pinocchio as pin
-
-    robot = task.robot
-    S = task.samples()
-    q = np.array(robot.home, dtype=float)
-    out = []
-    for k in list(range(0, len(S), every)) + [len(S) - 1]:
-        for _ in range(100):
-            T = robot.fk(q, "tcp")
-            e = np.concatenate([S.p[k] - T[:3, 3], pin.log3(S.R[k] @ T[:3, :3].T)])
-            if np.linalg.norm(e) < 1e-10:
-                break
-            J = robot.geometric_jacobian(q, "tcp")
-            q = q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), e)
-        out.append(q.copy())
-    return np.array(out)
 
 
 if __name__ == "__main__":  # pragma: no cover

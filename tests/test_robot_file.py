@@ -64,7 +64,8 @@ def assert_rejected(path: Path, field: str | None, reason: str | None = None) ->
 # ---------------------------------------------------------------- the bundled robot
 def test_bundled_robot_loads_by_name_and_by_path(robot):
     by_name = load_robot("simsys6")
-    assert Path(by_name.source).resolve() == BUNDLED.resolve()
+    # the repository's file in a checkout, its packaged copy after a plain install: same bytes
+    assert Path(by_name.source).read_bytes() == BUNDLED.read_bytes()
     for arg in (BUNDLED, str(BUNDLED)):
         by_path = load_robot(arg)
         assert by_path.name == "simsys6"

@@ -468,6 +468,27 @@ def test_cli_view_with_zmq_url_pushes_and_returns(tmp_path, traj, capsys):
         assert server.running()
 
 
+def test_cli_view_html_of_the_planned_bundled_example(tmp_path, capsys):
+    from weldopt.cli import main
+    from weldopt.pipeline import run_plan
+    from weldopt.viewer import DEFAULT_FPS
+
+    plan = tmp_path / "plan"
+    traj = run_plan(load_task(), plan).timed.trajectory
+    out = tmp_path / "example.html"
+    assert main(["view", str(plan), "--html", str(out)]) == 0
+    (anim,) = [c for c in _commands(out.read_text()) if c["type"] == "set_animation"]
+    clip = anim["animations"][0]["clip"]
+    last = clip["tracks"][0]["keys"][-1]["time"] / clip["fps"]
+    assert abs(last - traj.duration) < 1.0 / DEFAULT_FPS  # real time, to within one frame
+    kinds = {
+        c["path"].rsplit("/", 1)[-1]
+        for c in _commands(out.read_text())
+        if c["type"] == "set_object"
+    }
+    assert {"plate", "seam", "path", "nozzle", "torch", "base", "link3", "link4"} <= kinds
+
+
 @pytest.mark.parametrize("case", ["missing", "failed", "no-task"])
 def test_cli_view_rejects_a_bad_folder(tmp_path, traj, capsys, case):
     from weldopt.cli import main
