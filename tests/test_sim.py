@@ -544,3 +544,27 @@ def test_cli_runs_the_plan_first_when_the_folder_has_none(tmp_path, press, monke
     other = _short_task(tmp_path, press, with_contact=True)
     assert main(["simulate", str(other), "--out", str(out)]) == 1
     assert "holds a plan of" in capsys.readouterr().err
+
+
+def test_viewer_replays_the_simulated_motion(tmp_path, press, capsys):
+    from weldopt.cli import main
+    from weldopt.outputs import load_plan_dir, load_simulated_motion
+
+    task_file = _short_task(tmp_path, press)
+    out = tmp_path / "out"
+    _write_plan(out, task_file, hold(press[0], 0.5, dt=0.004))
+    assert main(["view", str(out), "--simulation", "--html", str(tmp_path / "no.html")]) == 1
+    assert "no simulation here" in capsys.readouterr().err
+    assert main(["simulate", "--out", str(out)]) == 0
+    plan = load_plan_dir(out)
+    motion = load_simulated_motion(out, plan.trajectory)
+    rows = np.loadtxt(out / "simulation.csv", delimiter=",", skiprows=1)
+    t_sim, q_sim = rows[:, 0], rows[:, 1:7]
+    # on the plan's 4 ms grid, the replayed motion is the simulated one (every 4th 1 ms row)
+    k = np.searchsorted(t_sim, motion.t)
+    np.testing.assert_allclose(t_sim[k], motion.t, atol=1e-9)
+    np.testing.assert_allclose(motion.q, q_sim[k], atol=1e-12)
+    assert np.abs(motion.q - plan.trajectory.q[: len(motion.t)]).max() > 1e-6  # not the plan
+    html = tmp_path / "sim.html"
+    assert main(["view", str(out), "--simulation", "--html", str(html)]) == 0
+    assert html.stat().st_size > 100_000

@@ -17,7 +17,7 @@ from typing import Any
 
 from .errors import InputError
 
-__all__ = ["PlanDir", "load_plan_dir", "has_plan", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
+__all__ = ["PlanDir", "load_plan_dir", "has_plan", "load_simulated_motion", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
 
 PATH_CSV = "path.csv"
 TRAJECTORY_CSV = "trajectory.csv"
@@ -72,3 +72,42 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
         task=load_task(task_file),
         trajectory=Trajectory.read_csv(folder / TRAJECTORY_CSV),
     )
+
+
+def load_simulated_motion(folder: str | Path, planned: Any) -> Any:
+    """The simulated joint motion of ``DIR/simulation.csv`` as a trajectory for the viewer.
+
+    The simulation's rows (one per integration step) are resampled onto the planned
+    trajectory's grid within the simulated span; phase labels and the arc flag are the plan's
+    at the same instants. Velocities and accelerations are finite differences of the positions.
+
+    Args:
+        folder: A plan folder in which ``weldopt simulate`` has run.
+        planned: The planned :class:`~weldopt.trajectory.Trajectory` (its grid and phases).
+
+    Returns:
+        A :class:`~weldopt.trajectory.Trajectory` of the simulated motion.
+
+    Raises:
+        InputError: No ``simulation.csv`` in the folder, or it lacks the joint columns.
+    """
+    import numpy as np
+
+    from .io import read_csv
+    from .trajectory import Trajectory
+
+    path = Path(folder) / SIMULATION_CSV
+    if not path.is_file():
+        raise InputError(f"{path}: no simulation here; run 'weldopt simulate --out {folder}' first")
+    cols = read_csv(path)
+    names = ["t"] + [f"q{i}" for i in range(1, 7)]
+    missing = [n for n in names if n not in cols]
+    if missing:
+        raise InputError(f"{path}: missing columns {missing}")
+    t_sim = cols["t"]
+    keep = (planned.t >= t_sim[0] - 1e-12) & (planned.t <= t_sim[-1] + 1e-12)
+    t = planned.t[keep]
+    q = np.column_stack([np.interp(t, t_sim, cols[f"q{i}"]) for i in range(1, 7)])
+    qd = np.gradient(q, t, axis=0) if len(t) > 1 else np.zeros_like(q)
+    qdd = np.gradient(qd, t, axis=0) if len(t) > 1 else np.zeros_like(q)
+    return Trajectory(t=t, q=q, qd=qd, qdd=qdd, phase=planned.phase[keep], arc_on=planned.arc_on[keep])

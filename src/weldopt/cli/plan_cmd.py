@@ -47,6 +47,8 @@ def print_branch_report(out: object, report: object) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan and print a summary."""
+    import numpy as np
+
     from weldopt.errors import WeldoptError
     from weldopt.pipeline import run_plan
     from weldopt.task import load_task
@@ -85,6 +87,15 @@ def run(args: argparse.Namespace) -> int:
         f"(build {p.build_time_s * 1e3:.0f} ms, solve {p.solve_time_s * 1e3:.0f} ms, {p.extras['formulation']}); "
         f"max errors {p.max_position_error_m:.1e} m, {p.max_orientation_error_rad:.1e} rad"
     )
+    if p.extras.get("formulation") == "tool_axis":
+        x = p.extras
+        saved = 1.0 - x["joint_motion_rad"] / x["seed_joint_motion_rad"] if x["seed_joint_motion_rad"] else 0.0
+        out.print(
+            f"tool_axis: joint motion {x['joint_motion_rad']:.3f} rad against "
+            f"{x['seed_joint_motion_rad']:.3f} rad with the orientation fixed ({saved:+.0%} saved); "
+            f"smallest limit margin {x['min_limit_margin']:.1%} against {x['seed_min_limit_margin']:.1%}; "
+            f"torch rolled by up to {np.degrees(x['roll_change_rad']):.1f} deg"
+        )
     rep = outcome.report
     timing = rep.get("timing", {})
     if "phase_durations_s" in timing:

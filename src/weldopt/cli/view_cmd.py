@@ -36,6 +36,12 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
     p.add_argument(
         "--fps", type=float, default=30.0, help="animation frames per second (default 30)"
     )
+    p.add_argument(
+        "--simulation",
+        action="store_true",
+        help="replay the simulated motion (DIR/simulation.csv from 'weldopt simulate') with the "
+        "plate moving, instead of the plan",
+    )
     return p
 
 
@@ -55,16 +61,21 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--open-seconds must be >= 0, got {args.open_seconds}")
     plan = load_plan_dir(args.dir)
     robot = plan.task.robot
+    motion = plan.trajectory
+    if args.simulation:
+        from weldopt.outputs import load_simulated_motion
+
+        motion = load_simulated_motion(args.dir, plan.trajectory)
     if args.html:
         path = write_html(
-            args.html, robot, plan.trajectory, plan.task, fps=args.fps, zmq_url=args.zmq_url
+            args.html, robot, motion, plan.task, fps=args.fps, zmq_url=args.zmq_url
         )
         size = path.stat().st_size / 1e6
-        print(f"viewer: wrote {path} ({size:.1f} MB, {plan.trajectory.duration:.1f} s animation)")
+        print(f"viewer: wrote {path} ({size:.1f} MB, {motion.duration:.1f} s animation)")
         return 0
     serve_and_play(
         robot,
-        plan.trajectory,
+        motion,
         plan.task,
         zmq_url=args.zmq_url,
         fps=args.fps,
