@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import InputError, RobotFileError
+from .errors import EulerSingularity, InputError, RobotFileError
 from .mdh import MDHRow, as_rows, fk_mdh
-from .rotations import euler_zyx_array, euler_zyx_rate_matrix, check_rotation, wrap_angle
+from .rotations import EULER_COS_BETA_TOL, check_rotation, euler_zyx_array, wrap_angle
 
 if TYPE_CHECKING:
     import pinocchio
@@ -431,11 +431,20 @@ class Robot:
         if qa.ndim == 2:
             return np.stack([self.jacobian(qk, method, step, frame) for qk in qa])
         if method == "analytic":
-            J = self.geometric_jacobian(qa, frame).copy()
-            T = self.fk(qa, frame)
-            alpha, beta, _ = euler_zyx_array(T[:3, :3])
-            E = euler_zyx_rate_matrix(alpha, beta)
-            J[3:] = np.linalg.solve(E, J[3:])
+            import pinocchio as pin
+
+            fid = self.frame_id(frame)
+            J = pin.computeFrameJacobian(self.model, self._data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
+            R = self._data.oMf[fid].rotation  # placed by computeFrameJacobian
+            cb = math.hypot(R[0, 0], R[1, 0])
+            if cb < EULER_COS_BETA_TOL:
+                raise EulerSingularity(cb, EULER_COS_BETA_TOL)
+            ca, sa, sb = R[0, 0] / cb, R[1, 0] / cb, -R[2, 0]
+            # inverse of the Euler ZYX rate matrix E (euler_zyx_rate_matrix), written out
+            E_inv = np.array(
+                [[ca * sb / cb, sa * sb / cb, 1.0], [-sa, ca, 0.0], [ca / cb, sa / cb, 0.0]]
+            )
+            J[3:] = E_inv @ J[3:]
             return J
         if method == "numeric":
             if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0.0):
