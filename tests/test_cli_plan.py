@@ -108,3 +108,32 @@ def test_all_branches_prints_the_comparison(tmp_path, capsys):
     assert main(["plan", str(EXAMPLES / "seam_torch.toml"), "--all-branches", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert "solved branches" in text and "<- chosen" in text
+
+
+def test_a_failed_plan_removes_older_plots_and_creates_no_folder(tmp_path, planned):
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(planned, old)
+    (old / "simulation.csv").write_text("old")
+    task = _task_with(tmp_path, "speed = 0.01 ", "speed = 5.0 ")
+    assert main(["plan", str(task), "--out", str(old)]) == 1
+    assert sorted(p.name for p in old.iterdir()) == []
+    fresh = tmp_path / "never"
+    assert main(["plan", str(task), "--out", str(fresh)]) == 1
+    assert not fresh.exists()
+
+
+def test_unknown_branch_is_a_clear_error(tmp_path, capsys):
+    assert main(["plan", "--branch", "left-up-down", "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert "unknown branch 'left-up-down'" in err and "front-up-noflip" in err
+
+
+def test_infeasible_speed_in_tool_axis_mode_names_the_joint(tmp_path):
+    text = (EXAMPLES / "seam_torch.toml").read_text().replace("speed = 0.008", "speed = 3.0")
+    path = tmp_path / "fast.toml"
+    path.write_text(text)
+    with pytest.raises(Infeasible) as info:
+        plan_seam(load_task(path))
+    assert info.value.joint is not None and "highest feasible speed" in str(info.value)

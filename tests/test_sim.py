@@ -568,3 +568,50 @@ def test_viewer_replays_the_simulated_motion(tmp_path, press, capsys):
     html = tmp_path / "sim.html"
     assert main(["view", str(out), "--simulation", "--html", str(html)]) == 0
     assert html.stat().st_size > 100_000
+
+
+def test_inverse_dynamics_takes_a_task_or_the_contact_wrench(task, press):
+    from weldopt import inverse_dynamics
+    from weldopt.contact import ContactParams, normal_force
+
+    q0, p, n = press
+    traj = hold(q0, 0.02, dt=0.004)
+    K = len(traj.t)
+    # a given force F n on the robot at the TCP: tau = gravity - J_lin^T (F n)
+    J = task.robot.geometric_jacobian(q0, "tcp")
+    g = pin.computeGeneralizedGravity(task.robot.model, task.robot.model.createData(), q0)
+    f = np.tile(25.0 * np.asarray(n) / np.linalg.norm(n), (K, 1))
+    res = inverse_dynamics(task.robot, traj, contact=f)
+    np.testing.assert_allclose(res.tau[0], g - J[:3].T @ f[0], atol=1e-9)
+    np.testing.assert_allclose(res.normal_force, 25.0, rtol=1e-12)
+    w = np.hstack([f, np.tile([0.0, 0.0, 2.0], (K, 1))])  # plus a 2 N m moment about z0
+    res6 = inverse_dynamics(task.robot, traj, contact=w)
+    np.testing.assert_allclose(res6.tau[0], g - J.T @ w[0], atol=1e-9)
+    with pytest.raises(InputError, match="wrench"):
+        inverse_dynamics(task.robot, traj, contact=np.zeros((K, 4)))
+    # a task: its contact law on its plate, here 1 mm into the torch held at q0
+    nh = np.asarray(n) / np.linalg.norm(n)
+    pressed = dataclasses.replace(task, workpiece=Workpiece(point=np.asarray(p) + 0.001 * nh, normal=nh))
+    by_task = inverse_dynamics(task.robot, traj, contact=pressed)
+    task = pressed
+    law = ContactParams.from_options(task.contact)
+    x = -task.workpiece.signed_distance(task.robot.fk(traj.q, "tcp")[:, :3, 3], traj.t)
+    expected = normal_force(x, task.workpiece.motion.rate(traj.t), law)  # the TCP is at rest
+    np.testing.assert_allclose(by_task.normal_force, expected, atol=1e-9)
+    assert expected.max() > 1.0  # the plate presses: the law is exercised, not 0 == 0
+
+
+def test_a_failed_simulation_leaves_no_older_result(tmp_path, press, capsys):
+    from weldopt.cli import main
+
+    task_file = _short_task(tmp_path, press)
+    out = tmp_path / "out"
+    _write_plan(out, task_file, hold(press[0], 0.5, dt=0.004))
+    assert main(["simulate", "--out", str(out), "--plot"]) == 0
+    assert (out / "simulation.csv").exists()
+    assert main(["simulate", "--out", str(out), "--dt", "0.05"]) == 1  # beyond the stability bound
+    assert "bound" in capsys.readouterr().err
+    assert not (out / "simulation.csv").exists()
+    assert not list(out.glob("simulation_*.png"))
+    assert "simulation" not in json.loads((out / "report.json").read_text())
+    assert (out / "trajectory.csv").exists()  # the plan itself stays

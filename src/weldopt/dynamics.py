@@ -44,7 +44,9 @@ class InverseDynamicsResult:
             inertia and the contact force.
         tau_contact: ``(K, 6)`` joint torques exerted by the contact, ``J_lin^T (F n)`` [N m]
             (zeros without contact); ``tau = rnea(q, qd, qdd) - tau_contact``.
-        normal_force: ``(K,)`` contact force along the plane normal [N] (zeros without contact).
+        normal_force: ``(K,)`` contact force along the plane normal [N] (zeros without contact;
+            for a given wrench, its force along the workpiece normal, or its magnitude without
+            a workpiece).
         penetration: ``(K,)`` planned TCP penetration into the plane [m], or ``None`` without
             a workpiece.
         effort: ``(6,)`` torque limits [N m].
@@ -188,9 +190,13 @@ def inverse_dynamics(
     Args:
         robot: The robot (its model carries the link inertias and gravity of the robot file).
         trajectory: ``t`` (K,), ``q``, ``qd``, ``qdd`` (K, 6) [s, rad, rad/s, rad/s^2].
-        contact: A :class:`~weldopt.contact.ContactParams` or the task's ``ContactOptions``;
-            ``None`` for free motion.
-        workpiece: The plate (:class:`weldopt.task.Workpiece`); required with ``contact``.
+        contact: What the environment does at the TCP. One of: ``None`` (free motion); a
+            :class:`~weldopt.contact.ContactParams` or the task's ``ContactOptions`` (the law,
+            evaluated on the planned penetration into ``workpiece``); a
+            :class:`~weldopt.task.Task` (its ``contact`` law and its ``workpiece``); or the
+            contact wrench itself, an array ``(K, 3)`` of forces [N] or ``(K, 6)`` of
+            wrenches [N, N m] exerted *on* the robot at the TCP, world axes (force first).
+        workpiece: The plate (:class:`weldopt.task.Workpiece`); required with a contact law.
             Without contact it only adds the planned penetration to the result.
         frame: The frame in contact, ``"tcp"`` (default) or ``"flange"``.
 
@@ -202,6 +208,19 @@ def inverse_dynamics(
     """
     import pinocchio as pin
 
+    wrench = None
+    if hasattr(contact, "workpiece") and hasattr(contact, "contact"):  # a Task
+        workpiece = contact.workpiece if workpiece is None else workpiece
+        contact = contact.contact
+    elif contact is not None and not hasattr(contact, "law"):
+        wrench = np.asarray(contact, dtype=float)
+        K_ = np.shape(trajectory.t)[0]
+        if wrench.shape not in ((K_, 3), (K_, 6)) or not np.all(np.isfinite(wrench)):
+            raise InputError(
+                f"inverse_dynamics: a contact wrench must be a finite ({K_}, 3) or ({K_}, 6) "
+                f"array, got shape {wrench.shape}"
+            )
+        contact = None
     params = as_contact_params(contact)
     if params is not None and workpiece is None:
         raise InputError(
@@ -219,8 +238,12 @@ def inverse_dynamics(
     Jn = np.zeros((K, robot.nq))
     p = np.empty((K, 3))
     n = None if workpiece is None else np.asarray(workpiece.normal, dtype=float)
+    tau_wrench = np.zeros((K, robot.nq))
     for k in range(K):
         tau[k] = pin.rnea(model, data, q[k], qd[k], qdd[k])
+        if wrench is not None:
+            J = pin.computeFrameJacobian(model, data, q[k], fid, pin.LOCAL_WORLD_ALIGNED)
+            tau_wrench[k] = J[: wrench.shape[1]].T @ wrench[k]
         if n is not None:
             J = pin.computeFrameJacobian(model, data, q[k], fid, pin.LOCAL_WORLD_ALIGNED)
             p[k] = data.oMf[fid].translation
@@ -234,6 +257,10 @@ def inverse_dynamics(
             v_pen = np.asarray(workpiece.motion.rate(t), dtype=float) - v_tcp
             force = normal_force(x_pen, v_pen, params)
     tau_contact = Jn * force[:, None]
+    if wrench is not None:
+        tau_contact = tau_wrench
+        f = wrench[:, :3]
+        force = f @ n if n is not None else np.linalg.norm(f, axis=1)
     tau = tau - tau_contact
     effort = np.asarray(robot.limits.effort, dtype=float)
     absmax = np.abs(tau)

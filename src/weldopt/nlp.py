@@ -8,7 +8,16 @@ import numpy as np
 
 from .seam import SeamSamples
 
-__all__ = ["PathResult"]
+__all__ = [
+    "PathResult",
+    "SeamNLP",
+    "build_seam_nlp",
+    "solve_seam_nlp",
+    "torch_angles",
+    "FORMULATIONS",
+    "EULER_SWITCH_COS",
+    "FACING_MIN",
+]
 
 
 @dataclass(frozen=True)
@@ -231,16 +240,11 @@ def torch_angles(R: np.ndarray, samples: SeamSamples, normal: np.ndarray) -> np.
 
 
 def _params(problem: SeamNLP, samples: SeamSamples, normal: np.ndarray) -> np.ndarray:
-    from .errors import EulerSingularity
     from .rotations import euler_zyx_array
 
     p, R = samples.p, samples.R
     if problem.formulation == "euler_zyx":
-        try:
-            eul = euler_zyx_array(R)
-        except EulerSingularity:
-            raise
-        a, b, g = eul.T
+        a, b, g = euler_zyx_array(R).T  # EulerSingularity: choose_formulation avoids it
         P = np.column_stack([p, np.cos(a), np.sin(a), b, np.cos(g), np.sin(g)])
     elif problem.formulation == "rotation_matrix":
         P = np.column_stack([p, R.transpose(0, 2, 1).reshape(-1, 9)])  # column-major vec of Rd
@@ -372,7 +376,7 @@ def solve_seam_nlp(
         "seed_min_limit_margin": margin(seed),
     }
     if problem.formulation == "tool_axis":
-        extras["roll_change_rad"] = float(
+        extras["rotation_from_nominal_rad"] = float(
             np.max(rotation_angle(samples.R, T[:, :3, :3]))
         )
     return PathResult(

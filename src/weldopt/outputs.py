@@ -17,12 +17,43 @@ from typing import Any
 
 from .errors import InputError
 
-__all__ = ["PlanDir", "load_plan_dir", "has_plan", "load_simulated_motion", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
+__all__ = ["PlanDir", "load_plan_dir", "has_plan", "load_simulated_motion", "clear_simulation",
+           "PLAN_PLOTS", "SIMULATION_PLOTS", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
 
 PATH_CSV = "path.csv"
 TRAJECTORY_CSV = "trajectory.csv"
 REPORT_JSON = "report.json"
 SIMULATION_CSV = "simulation.csv"
+PLAN_PLOTS = ("joints.png", "tcp_speed.png")
+"""The PNGs of ``weldopt plan --plot``."""
+SIMULATION_PLOTS = ("simulation_force.png", "simulation_penetration.png", "simulation_tracking.png")
+"""The PNGs of ``weldopt simulate --plot`` (as in :data:`weldopt.plots.SIMULATION_PLOTS`)."""
+
+
+def clear_simulation(folder: str | Path) -> list[str]:
+    """Remove a folder's simulation outputs (CSV, PNGs, the report's ``simulation`` section).
+
+    Called before a new simulation, so that a failing one leaves the plan without a stale result.
+
+    Returns:
+        The names of what was removed.
+    """
+    from .io import write_json
+
+    folder = Path(folder)
+    removed = []
+    for name in (SIMULATION_CSV, *SIMULATION_PLOTS):
+        f = folder / name
+        if f.exists():
+            f.unlink()
+            removed.append(name)
+    report = folder / REPORT_JSON
+    if report.is_file():
+        data = json.loads(report.read_text())
+        if data.pop("simulation", None) is not None:
+            write_json(report, data)
+            removed.append(f"{REPORT_JSON}:simulation")
+    return removed
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,15 @@ from pathlib import Path
 from typing import Any
 
 from .io import write_csv, write_json
-from .outputs import PATH_CSV, REPORT_JSON, SIMULATION_CSV, TRAJECTORY_CSV
+from .outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, SIMULATION_CSV, SIMULATION_PLOTS, TRAJECTORY_CSV
 from .planner import SeamPlan, plan_seam
 from .task import Task
 
 __all__ = ["PlanOutcome", "run_plan", "plan_report", "PLAN_FILES"]
 
 PLAN_FILES = (PATH_CSV, TRAJECTORY_CSV, REPORT_JSON)
-"""The files a successful plan writes; a failed plan leaves none of them (nor ``simulation.csv``)."""
+"""The files a successful plan writes (and the PNGs with ``plot``); a failed plan leaves none of
+them, nor any older plot or simulation output."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ def plan_report(task: Task, seam: SeamPlan) -> dict:
 
 def _clear_stale(out: Path) -> list[str]:
     removed = []
-    for name in (*PLAN_FILES, SIMULATION_CSV):
+    for name in (*PLAN_FILES, *PLAN_PLOTS, SIMULATION_CSV, *SIMULATION_PLOTS):
         f = out / name
         if f.exists():
             f.unlink()
@@ -119,6 +120,7 @@ def run_plan(
     from .verify import verify_trajectory
 
     out = Path(out_dir)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     stage = on_stage or (lambda _msg: None)
     try:
@@ -158,8 +160,8 @@ def run_plan(
             if plot:
                 from .plots import plot_joint_trajectory, plot_tcp_speed
 
-                pngs.append(plot_joint_trajectory(traj, task.robot, tmp / "joints.png"))
-                pngs.append(plot_tcp_speed(traj, task.robot, task.speed, tmp / "tcp_speed.png"))
+                pngs.append(plot_joint_trajectory(traj, task.robot, tmp / PLAN_PLOTS[0]))
+                pngs.append(plot_tcp_speed(traj, task.robot, task.speed, tmp / PLAN_PLOTS[1]))
             _clear_stale(out)
             files = []
             for f in [tmp / n for n in PLAN_FILES] + pngs:
@@ -169,5 +171,7 @@ def run_plan(
             shutil.rmtree(tmp, ignore_errors=True)
     except BaseException:
         _clear_stale(out)
+        if created and not any(out.iterdir()):
+            out.rmdir()  # leave no empty folder behind either
         raise
     return PlanOutcome(seam=seam, timed=timed, verification=ver, report=report, files=tuple(files))

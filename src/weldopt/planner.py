@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import Infeasible, SolverFailed, Unreachable
+from .errors import Infeasible, InputError, SolverFailed, Unreachable
+from .ik import BRANCHES
 from .nlp import EULER_SWITCH_COS, PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
 from .seam import SeamSamples
 from .seed import BranchReport, seed_branches
@@ -52,10 +53,12 @@ def _no_usable_branch(report: BranchReport, samples: SeamSamples) -> Exception:
         k = min(unreachable)  # type: ignore[type-var]
         w = samples.nearest_waypoint(k)
         wp = samples.p[samples.waypoint_sample[w]]
+        seg = int(samples.segment[k])
         return Unreachable(
             f"the seam is out of reach at sample {k} (s = {samples.s[k]:.4f} m, "
-            f"p = {np.round(samples.p[k], 4).tolist()} m), near waypoint {w} "
-            f"{np.round(wp, 4).tolist()}:\n" + "\n".join(lines),
+            f"p = {np.round(samples.p[k], 4).tolist()} m), on the segment from waypoint {seg} to "
+            f"waypoint {seg + 1}, nearest waypoint {w} {np.round(wp, 4).tolist()}:\n"
+            + "\n".join(lines),
             sample=k,
             waypoint=w,
         )
@@ -103,6 +106,8 @@ def plan_seam(
     if not usable:
         raise _no_usable_branch(report, samples)
     wanted = branch or (task.optimize.branch if task.optimize.branch != "auto" else None)
+    if wanted is not None and wanted not in BRANCHES:
+        raise InputError(f"unknown branch {wanted!r}; choose one of {', '.join(BRANCHES)}")
     if wanted is not None:
         seed = report.get(wanted)
         if not seed.usable:
@@ -141,6 +146,21 @@ def plan_seam(
     ok = [r for r in results if r.ok]
     if not ok:
         r = results[0]
+        if task.optimize.orientation != "fixed":
+            # The joint-increment bounds may be what made the NLP fail: say so with the joint
+            # and the highest feasible speed along the (fixed-orientation) seed, when it is that.
+            from .timing import check_travel_speed
+
+            try:
+                check_travel_speed(samples, chosen[0].q, task.speed, task.robot.limits, task.seam)
+            except Infeasible as exc:
+                raise Infeasible(
+                    f"the seam NLP ({r.ipopt_status}) found no path within the joint limits at the "
+                    f"travel speed; along the seed with the orientation fixed: {exc}",
+                    joint=exc.joint,
+                    sample=exc.sample,
+                    feasible=exc.feasible,
+                ) from None
         raise SolverFailed(f"the seam NLP from branch {r.branch!r} did not verify: {r.message}", status=r.ipopt_status, result=r)
     best_path = min(ok, key=lambda r: r.objective)
     return SeamPlan(path=best_path, branches=report, candidates=results, samples=samples)

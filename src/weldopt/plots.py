@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .outputs import SIMULATION_PLOTS as _SIM_PNGS
+
 if TYPE_CHECKING:
     from .jacobian_check import JacobianCheck
 
@@ -63,11 +65,7 @@ __all__ += [
     "plot_simulation_tracking",
 ]
 
-SIMULATION_PLOTS = {
-    "force": "simulation_force.png",
-    "penetration": "simulation_penetration.png",
-    "tracking": "simulation_tracking.png",
-}
+SIMULATION_PLOTS = dict(zip(("force", "penetration", "tracking"), _SIM_PNGS))
 """File names :func:`plot_simulation` writes into its folder."""
 
 

@@ -155,9 +155,9 @@ class Robot:
     """A serial arm described by modified-DH rows, with its Pinocchio model.
 
     Build one with :func:`weldopt.load_robot` (from a robot file or a bundled name) or with
-    :meth:`Robot.from_mdh`. The object is immutable from the outside; it owns one
-    ``pinocchio.Data`` used as a scratch buffer, so share a ``Robot`` between threads only
-    for reading its attributes.
+    :meth:`Robot.from_mdh`. Treat it as immutable: its arrays are read-only, and a changed
+    robot is a new one (:meth:`with_tool`). It owns one ``pinocchio.Data`` used as a scratch
+    buffer, so don't share a ``Robot`` between threads that compute with it.
 
     Attributes:
         name: Robot name.

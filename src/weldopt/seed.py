@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .robot import Robot
 from .seam import SeamSamples
 
@@ -107,7 +108,7 @@ class BranchReport:
         for s in self.seeds:
             if s.branch == label:
                 return s
-        raise KeyError(label)
+        raise InputError(f"unknown branch {label!r}; choose one of {', '.join(x.branch for x in self.seeds)}")
 
     def as_list(self) -> list[dict]:
         """JSON-ready list, one entry per branch."""
@@ -199,9 +200,8 @@ def seed_branches(robot: Robot, samples: SeamSamples, q_start: np.ndarray | None
     T[:, :3, :3] = samples.R
     T[:, :3, 3] = samples.p
     T[:, 3, 3] = 1.0
-    T_0_6 = T @ np.linalg.inv(robot.T_6_tcp)
     q_start = robot.home if q_start is None else np.asarray(q_start, dtype=float)
-    sol = solve_ik_batch(robot, T_0_6)
+    sol = solve_ik_batch(robot, T, frame="tcp")
     seeds = tuple(
         _follow(robot, samples, label, sol.q[:, b], sol.valid[:, b], q_start)
         for b, label in enumerate(BRANCHES)

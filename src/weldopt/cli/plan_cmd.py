@@ -94,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
             f"tool_axis: joint motion {x['joint_motion_rad']:.3f} rad against "
             f"{x['seed_joint_motion_rad']:.3f} rad with the orientation fixed ({saved:+.0%} saved); "
             f"smallest limit margin {x['min_limit_margin']:.1%} against {x['seed_min_limit_margin']:.1%}; "
-            f"torch rolled by up to {np.degrees(x['roll_change_rad']):.1f} deg"
+            f"torch turned from its nominal orientation by up to "
+            f"{np.degrees(x['rotation_from_nominal_rad']):.1f} deg (roll about the axis, and tilt within the windows)"
         )
     rep = outcome.report
     timing = rep.get("timing", {})

@@ -91,6 +91,9 @@ def run(args: argparse.Namespace) -> int:
                 task, folder, plot=args.plot, on_stage=lambda m: status.update(f"planning: {m}...")
             )
         plan = load_plan_dir(folder)
+    from weldopt.outputs import clear_simulation
+
+    clear_simulation(folder)  # a failing run must not leave an older result behind
     task, traj = plan.task, plan.trajectory
     if task.contact is None:
         out.print("[yellow]note[/]: the task has no [contact] table; simulating without contact")
