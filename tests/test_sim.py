@@ -610,7 +610,7 @@ def test_a_failed_simulation_leaves_no_older_result(tmp_path, press, capsys):
     assert main(["simulate", "--out", str(out), "--plot"]) == 0
     assert (out / "simulation.csv").exists()
     assert main(["simulate", "--out", str(out), "--dt", "0.05"]) == 1  # beyond the stability bound
-    assert "bound" in capsys.readouterr().err
+    assert "use dt <=" in capsys.readouterr().err
     assert not (out / "simulation.csv").exists()
     assert not list(out.glob("simulation_*.png"))
     assert "simulation" not in json.loads((out / "report.json").read_text())
