@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from weldopt.errors import Infeasible, InputError
 from weldopt.timing import (
+    LIMIT_MARGIN,
     PLANE_TOL,
     JointPath,
     joint_move,
@@ -279,8 +280,14 @@ def test_infeasible_speed_names_the_joint_the_sample_and_a_feasible_speed(name):
         JointPath(path.s[a : b + 1], path.q[a : b + 1])
         for a, b in seam_pieces(path.samples, task.seam)
     ]
+    # the time law plans against the limits less LIMIT_MARGIN (peaks stay strictly below them)
+    lim = task.robot.limits
+    f = 1.0 - LIMIT_MARGIN
+    planned_lim = dataclasses.replace(
+        lim, velocity=lim.velocity * f, acceleration=lim.acceleration * f, jerk=lim.jerk * f
+    )
     assert e.feasible == pytest.approx(
-        min(speed_limit(p, task.robot.limits).speed for p in pieces), rel=1e-12
+        min(speed_limit(p, planned_lim).speed for p in pieces), rel=1e-12
     )
     # 0.9 of it is feasible, and verifies
     ok = dataclasses.replace(task, speed=0.9 * e.feasible)
@@ -356,3 +363,14 @@ def test_invalid_inputs_are_rejected():
         time_parametrize(task, dataclasses.replace(path, q=path.q[:-1]))
     with pytest.raises(InputError):
         JointPath(np.array([0.0, 0.0]), np.zeros((2, 6)))
+
+
+def test_verified_ratios_of_the_bundled_plan_are_at_most_one():
+    """Finite differences of the sampled trajectory never exceed a limit, not even by round-off."""
+    task, path, _ = planned("seam_line")
+    plan = time_parametrize(task, path)
+    ver = verify_trajectory(task.robot, plan.trajectory, samples=path.samples, speed=task.speed,
+                            steady=plan.cruise_windows)
+    for ratio in (ver.velocity_ratio, ver.acceleration_ratio, ver.jerk_ratio):
+        assert np.all(ratio <= 1.0)
+    assert max(r.max() for r in plan.peak_ratios.values()) <= 1.0

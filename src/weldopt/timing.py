@@ -96,6 +96,7 @@ if TYPE_CHECKING:
     from .task import Task
 
 __all__ = [
+    "LIMIT_MARGIN",
     "check_travel_speed",
     "JointPath",
     "SpeedLimit",
@@ -130,6 +131,11 @@ PLANE_TOL = 1e-5
 """Slack of the torch-side check [m]: the approach and retract may touch the workpiece plane
 (they end on the seam) but not cross it by more than this. The plane is the nominal one
 (``Workpiece.point``, ``Workpiece.normal``), without its simulated motion."""
+
+LIMIT_MARGIN = 1e-6
+"""The time law plans against the joint velocity, acceleration and jerk limits reduced by this
+fraction, so that the peaks, which the bounds let reach the limits exactly, stay strictly
+below them after sampling and round-off (the verification then reports ratios <= 1)."""
 
 _A_CANDIDATES = 64
 _MIN_BUDGET = 1e-6  # fraction of the free acceleration bound below which no ramp is attempted
@@ -1098,6 +1104,19 @@ def _const(s: float) -> Callable[[np.ndarray], np.ndarray]:
     return lambda tau: np.full(len(tau), s)
 
 
+def _with_margin(limits: JointLimits) -> JointLimits:
+    """The limits with velocity, acceleration and jerk reduced by :data:`LIMIT_MARGIN`."""
+    from dataclasses import replace
+
+    f = 1.0 - LIMIT_MARGIN
+    return replace(
+        limits,
+        velocity=limits.velocity * f,
+        acceleration=limits.acceleration * f,
+        jerk=limits.jerk * f,
+    )
+
+
 def check_travel_speed(
     samples: SeamSamples,
     q: np.ndarray,
@@ -1181,7 +1200,7 @@ def time_parametrize(
     if short_seam not in ("slow", "error"):
         raise InputError(f"short_seam must be 'slow' or 'error', got {short_seam!r}")
     robot = task.robot
-    lim = robot.limits
+    lim = _with_margin(robot.limits)
     opt = task.timing
     dt = float(opt.dt)
     frame = task.frame
@@ -1359,10 +1378,11 @@ def time_parametrize(
                 sample=k,
             )
 
+    true = robot.limits  # the ratios are against the robot's own limits
     ratios = {
-        "velocity": np.abs(traj.qd).max(axis=0) / lim.velocity,
-        "acceleration": np.abs(traj.qdd).max(axis=0) / lim.acceleration,
-        "jerk": np.abs(state[3]).max(axis=0) / lim.jerk,
+        "velocity": np.abs(traj.qd).max(axis=0) / true.velocity,
+        "acceleration": np.abs(traj.qdd).max(axis=0) / true.acceleration,
+        "jerk": np.abs(state[3]).max(axis=0) / true.jerk,
     }
     return TimedPlan(
         trajectory=traj,
