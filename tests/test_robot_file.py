@@ -433,15 +433,7 @@ def test_robot_file_error_is_a_weldopt_error():
 
 
 # ---------------------------------------------------------------- Robot.from_mdh
-def _table(l1=0.5, l2=0.4):
-    return [
-        (0.0, 0.0, 0.0, 0.0),
-        (-math.pi / 2, 0.0, 0.0, 0.0),
-        (0.0, l1, 0.0, 0.0),
-        (-math.pi / 2, 0.0, 0.0, l2),
-        (math.pi / 2, 0.0, 0.0, 0.0),
-        (-math.pi / 2, 0.0, 0.0, 0.0),
-    ]
+from conftest import _course_rows as _table  # noqa: E402  (the course table, typed once)
 
 
 def test_from_mdh_with_tuples_and_with_rows_give_the_same_robot(robot, rng, sample_q):
