@@ -19,7 +19,7 @@ from weldopt.seed import seed_branches
 from weldopt.task import OptimizeOptions, load_task
 
 SIZES = (100, 200, 400, 800, 1600)
-REPEAT = 3
+REPEAT = 7
 
 
 def best_of(fn, repeat=REPEAT):

@@ -183,3 +183,29 @@ def test_branch_report_explains_every_unusable_branch():
             assert f"sample {s.first_failure}" in s.detail
             if s.reason in ("limit", "discontinuity"):
                 assert f"q{s.joint + 1}" in s.detail
+
+
+@pytest.mark.parametrize("formulation", ["euler_zyx", "rotation_matrix", "tool_axis"])
+def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, robot):
+    import casadi as ca
+
+    from weldopt.nlp import _params
+
+    task = load_task(EXAMPLES / "seam_arc.toml")  # lines and an arc: varying spacing
+    smp = task.samples()
+    N = len(smp)
+    prob = build_seam_nlp(task.robot, N, formulation)
+    x, p, f, g = (prob.problem[k] for k in ("x", "p", "f", "g"))
+    lam_f, lam_g = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
+    reference = ca.Function("ref", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])])
+    rng = np.random.default_rng(3)
+    seed = plan_seam(task).path.q
+    P = _params(prob, smp, task.workpiece.normal)
+    pv = np.concatenate([P.ravel(order="F"), seed.T.ravel(order="F"), 1 / np.diff(smp.s), [0.8, 0.05]])
+    for _ in range(3):
+        xv = (seed + 0.05 * rng.standard_normal(seed.shape)).ravel()
+        lf, lg = rng.uniform(0.1, 2), rng.standard_normal(g.numel())
+        A = prob.hessian(xv, pv, lf, lg).full()
+        B = reference(xv, pv, lf, lg).full()
+        assert np.abs(A - B).max() <= 1e-9 * np.abs(B).max()
+        assert np.count_nonzero(np.tril(A, -1)) == 0  # upper triangle only, as IPOPT's interface wants
