@@ -71,10 +71,14 @@ def main() -> None:
     q = rng.uniform(lim.position_lower, lim.position_upper, size=(N, 6))
     T = robot.fk(q)
 
-    print(f"weldopt IK benchmark: {robot.name}, {N} random poses "
-          "(configurations uniform within the joint limits)")
-    print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, "
-          f"{os.cpu_count()} cores, {platform.processor() or platform.platform()}")
+    print(
+        f"weldopt IK benchmark: {robot.name}, {N} random poses "
+        "(configurations uniform within the joint limits)"
+    )
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, "
+        f"{os.cpu_count()} cores, {platform.processor() or platform.platform()}"
+    )
 
     # reference: one Pinocchio FK call
     robot.fk(q[0])
@@ -131,13 +135,18 @@ def main() -> None:
     row("  + FK residuals of the 8 branches (residual=True), best", r_best / N)
     row("  + FK residuals of the 8 branches (residual=True), median", r_med / N)
     for (method, jac), (t, it, ok, n) in iterative.items():
-        row(f"iterative {method}, {jac} Jacobian, per solve (median)", t,
-            f"   ({it:.1f} iterations, {ok}/{n} converged)")
+        row(
+            f"iterative {method}, {jac} Jacobian, per solve (median)",
+            t,
+            f"   ({it:.1f} iterations, {ok}/{n} converged)",
+        )
     print()
-    print(f"batched: {N} poses in {b_best * 1e3:.2f} ms (best of {args.repeats}); "
-          f"worst FK residual over all {8 * N} branches {worst:.1e}; goal <= 1 us per pose: "
-          f"{'met' if b_best / N <= 1e-6 else 'not met'} (best), "
-          f"{'met' if b_med / N <= 1e-6 else 'not met'} (median)")
+    print(
+        f"batched: {N} poses in {b_best * 1e3:.2f} ms (best of {args.repeats}); "
+        f"worst FK residual over all {8 * N} branches {worst:.1e}; goal <= 1 us per pose: "
+        f"{'met' if b_best / N <= 1e-6 else 'not met'} (best), "
+        f"{'met' if b_med / N <= 1e-6 else 'not met'} (median)"
+    )
 
 
 if __name__ == "__main__":

@@ -34,14 +34,20 @@ def best_of(fn, repeat=REPEAT):
 def main() -> None:
     base = load_task()
     length = base.seam.length
-    print(f"seam: {length:.3f} m straight line, robot {base.robot.name}; times in ms (best of {REPEAT})")
+    print(
+        f"seam: {length:.3f} m straight line, robot {base.robot.name}; times in ms (best of {REPEAT})"
+    )
     header = f"{'mode':>9} {'N':>5} {'seed':>7} {'build':>7} {'solve':>7} {'it':>3} {'build+solve':>11} {'per sample':>10} {'cold solve':>10} {'cold it':>7} {'cold status':>28}"
     print(header)
     print("-" * len(header))
     rows = []
     for mode in ("fixed", "tool_axis"):
         for n in SIZES:
-            task = replace(base, step=length / (n - 1) * (1 + 1e-12), optimize=OptimizeOptions(orientation=mode))
+            task = replace(
+                base,
+                step=length / (n - 1) * (1 + 1e-12),
+                optimize=OptimizeOptions(orientation=mode),
+            )
             smp = task.samples()
             assert len(smp) == n, len(smp)
             t_seed, report = best_of(lambda: seed_branches(task.robot, smp))
@@ -51,13 +57,29 @@ def main() -> None:
             kw = dict(speed=task.speed, normal=task.workpiece.normal, options=task.optimize)
             t_solve, res = best_of(lambda: solve_seam_nlp(prob, smp, seed.q, **kw))
             cold_x0 = np.tile(task.robot.home, (n, 1))
-            t_cold, cold = best_of(lambda: solve_seam_nlp(prob, smp, seed.q, x0=cold_x0, **kw), repeat=1)
+            t_cold, cold = best_of(
+                lambda: solve_seam_nlp(prob, smp, seed.q, x0=cold_x0, **kw), repeat=1
+            )
             assert res.ok, res.message
             total = t_build + t_solve
-            rows.append((mode, n, t_seed, t_build, t_solve, res.iterations, total, total / n, t_cold, cold.iterations, f"{cold.status}/{cold.ipopt_status}"))
+            rows.append(
+                (
+                    mode,
+                    n,
+                    t_seed,
+                    t_build,
+                    t_solve,
+                    res.iterations,
+                    total,
+                    total / n,
+                    t_cold,
+                    cold.iterations,
+                    f"{cold.status}/{cold.ipopt_status}",
+                )
+            )
             print(
-                f"{mode:>9} {n:>5} {t_seed*1e3:7.1f} {t_build*1e3:7.1f} {t_solve*1e3:7.1f} {res.iterations:>3} "
-                f"{total*1e3:11.1f} {total/n*1e6:8.0f}µs {t_cold*1e3:10.0f} {cold.iterations:>7} {cold.status + '/' + cold.ipopt_status:>28}",
+                f"{mode:>9} {n:>5} {t_seed * 1e3:7.1f} {t_build * 1e3:7.1f} {t_solve * 1e3:7.1f} {res.iterations:>3} "
+                f"{total * 1e3:11.1f} {total / n * 1e6:8.0f}µs {t_cold * 1e3:10.0f} {cold.iterations:>7} {cold.status + '/' + cold.ipopt_status:>28}",
                 flush=True,
             )
     for mode in ("fixed", "tool_axis"):

@@ -35,7 +35,14 @@ def test_plan_writes_the_documented_files(planned):
     report = json.loads((planned / "report.json").read_text())
     assert report["status"] == "ok"
     assert report["ipopt_status"] == "Solve_Succeeded"
-    for key in ("branch", "max_position_error_m", "max_orientation_error_rad", "iterations", "solve_time_s", "branches"):
+    for key in (
+        "branch",
+        "max_position_error_m",
+        "max_orientation_error_rad",
+        "iterations",
+        "solve_time_s",
+        "branches",
+    ):
         assert key in report
     assert report["max_position_error_m"] <= 1e-6 and report["max_orientation_error_rad"] <= 1e-6
     assert len(report["branches"]) == 8
@@ -105,7 +112,10 @@ def test_bad_task_file_exits_nonzero_naming_the_field(tmp_path, capsys):
 
 
 def test_all_branches_prints_the_comparison(tmp_path, capsys):
-    assert main(["plan", str(EXAMPLES / "seam_torch.toml"), "--all-branches", "--out", str(tmp_path)]) == 0
+    assert (
+        main(["plan", str(EXAMPLES / "seam_torch.toml"), "--all-branches", "--out", str(tmp_path)])
+        == 0
+    )
     text = capsys.readouterr().out
     assert "solved branches" in text and "<- chosen" in text
 

@@ -164,8 +164,14 @@ def test_branch_labels_have_their_geometric_meaning(robot, batch_case):
 
 def test_branch_order_and_labels_are_fixed():
     assert BRANCHES == (
-        "front-up-noflip", "front-up-flip", "front-down-noflip", "front-down-flip",
-        "back-up-noflip", "back-up-flip", "back-down-noflip", "back-down-flip",
+        "front-up-noflip",
+        "front-up-flip",
+        "front-down-noflip",
+        "front-down-flip",
+        "back-up-noflip",
+        "back-up-flip",
+        "back-down-noflip",
+        "back-down-flip",
     )
     assert [branch_index(b) for b in BRANCHES] == list(range(8))
     with pytest.raises(InputError, match="front-up-noflip"):
@@ -190,7 +196,7 @@ def test_round_trip_for_other_lengths(make_robot, lengths):
 def test_round_trip_with_offsets_and_base_height(course_rows):
     rows = [list(r) for r in course_rows(0.45, 0.35)]
     offsets = [0.3, -0.7, 1.1, 0.2, -0.4, 2.5]
-    for row, off in zip(rows, offsets):
+    for row, off in zip(rows, offsets, strict=False):
         row[2] = off
     rows[0][3] = 0.25  # r1: base height
     robot = Robot.from_mdh([tuple(r) for r in rows], name="offset_arm")
@@ -207,7 +213,9 @@ def test_round_trip_with_offsets_and_base_height(course_rows):
 def _q_strategy():
     hi = np.radians([170, 160, 170, 185, 125, 360])
     lo = -hi
-    return st.tuples(*(st.floats(float(a), float(b), allow_nan=False) for a, b in zip(lo, hi)))
+    return st.tuples(
+        *(st.floats(float(a), float(b), allow_nan=False) for a, b in zip(lo, hi, strict=False))
+    )
 
 
 @settings(
@@ -343,8 +351,12 @@ def test_ik_nearest_raises_when_no_branch_is_within_limits(make_robot):
 
     lim = JointLimits.default()
     narrow = JointLimits(
-        position_lower=np.full(6, -0.1), position_upper=np.full(6, 0.1),
-        velocity=lim.velocity, acceleration=lim.acceleration, jerk=lim.jerk, effort=lim.effort,
+        position_lower=np.full(6, -0.1),
+        position_upper=np.full(6, 0.1),
+        velocity=lim.velocity,
+        acceleration=lim.acceleration,
+        jerk=lim.jerk,
+        effort=lim.effort,
     )
     robot = make_robot(0.5, 0.4, limits=narrow)
     T = robot.fk(np.array([0.05, 0.05, 0.05, 0.05, 0.05, 0.05]))

@@ -19,10 +19,30 @@ def test_prints_the_eight_branches_and_both_jacobians(capsys):
 
 
 def test_euler_rotation_reference_and_method(capsys):
-    rc = main([
-        "ik", "--xyz", "0.4", "-0.2", "0.1", "--euler", "10", "20", "30",
-        "--ref", "0", "-60", "30", "0", "-60", "0", "--method", "newton", "--robot", "simsys6",
-    ])
+    rc = main(
+        [
+            "ik",
+            "--xyz",
+            "0.4",
+            "-0.2",
+            "0.1",
+            "--euler",
+            "10",
+            "20",
+            "30",
+            "--ref",
+            "0",
+            "-60",
+            "30",
+            "0",
+            "-60",
+            "0",
+            "--method",
+            "newton",
+            "--robot",
+            "simsys6",
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert "newton" in out and "front-up-noflip" in out

@@ -6,12 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from test_ik import regular_configurations
 
 from weldopt import EulerSingularity, InputError
 from weldopt.ik import ITERATIVE_STATUS, IterativeIKResult
 from weldopt.rotations import euler_zyx_array
-
-from test_ik import regular_configurations
 
 
 def regular_targets(robot, rng, n):

@@ -63,7 +63,9 @@ def test_seeded_solve_needs_fewer_iterations_than_a_cold_start(planned):
     prob = build_seam_nlp(task.robot, len(smp), "euler_zyx")
     seed = plan.branches.get(plan.path.branch).q
     warm = solve_seam_nlp(prob, smp, seed, speed=task.speed)
-    cold = solve_seam_nlp(prob, smp, seed, speed=task.speed, x0=np.tile(task.robot.home, (len(smp), 1)))
+    cold = solve_seam_nlp(
+        prob, smp, seed, speed=task.speed, x0=np.tile(task.robot.home, (len(smp), 1))
+    )
     assert warm.ok
     assert warm.iterations < cold.iterations
 
@@ -82,9 +84,13 @@ def test_the_built_problem_is_reused_across_branches_and_seams():
 
 
 def test_unreachable_seam_names_the_waypoint(tmp_path):
-    text = (EXAMPLES / "seam_line.toml").read_text().replace(
-        "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]",
-        "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1], [0.6, 0.8, 0.1]]",
+    text = (
+        (EXAMPLES / "seam_line.toml")
+        .read_text()
+        .replace(
+            "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]",
+            "points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1], [0.6, 0.8, 0.1]]",
+        )
     )
     path = tmp_path / "far.toml"
     path.write_text(text)
@@ -197,15 +203,21 @@ def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, ro
     prob = build_seam_nlp(task.robot, N, formulation)
     x, p, f, g = (prob.problem[k] for k in ("x", "p", "f", "g"))
     lam_f, lam_g = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
-    reference = ca.Function("ref", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])])
+    reference = ca.Function(
+        "ref", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])]
+    )
     rng = np.random.default_rng(3)
     seed = plan_seam(task).path.q
     P = _params(prob, smp, task.workpiece.normal)
-    pv = np.concatenate([P.ravel(order="F"), seed.T.ravel(order="F"), 1 / np.diff(smp.s), [0.8, 0.05]])
+    pv = np.concatenate(
+        [P.ravel(order="F"), seed.T.ravel(order="F"), 1 / np.diff(smp.s), [0.8, 0.05]]
+    )
     for _ in range(3):
         xv = (seed + 0.05 * rng.standard_normal(seed.shape)).ravel()
         lf, lg = rng.uniform(0.1, 2), rng.standard_normal(g.numel())
         A = prob.hessian(xv, pv, lf, lg).full()
         B = reference(xv, pv, lf, lg).full()
         assert np.abs(A - B).max() <= 1e-9 * np.abs(B).max()
-        assert np.count_nonzero(np.tril(A, -1)) == 0  # upper triangle only, as IPOPT's interface wants
+        assert (
+            np.count_nonzero(np.tril(A, -1)) == 0
+        )  # upper triangle only, as IPOPT's interface wants

@@ -34,7 +34,7 @@ def test_polyline_samples_are_even_bounded_and_keep_every_waypoint(pts, step):
     assert d.max() <= step * (1 + 1e-9)
     np.testing.assert_array_equal(s.p[s.waypoint_sample], P)  # exactly, not approximately
     for i in range(len(P) - 1):  # evenly spaced within each segment
-        seg = d[s.waypoint_sample[i]: s.waypoint_sample[i + 1]]
+        seg = d[s.waypoint_sample[i] : s.waypoint_sample[i + 1]]
         np.testing.assert_allclose(seg, seg.mean(), rtol=1e-9)
     np.testing.assert_allclose(np.diff(s.s), d, rtol=1e-9, atol=1e-15)  # s is the arc length
 
@@ -63,7 +63,13 @@ def test_arc_samples_lie_on_the_circle_through_the_three_points():
 
 
 def test_mixed_lines_and_arcs_chain_and_report_segments():
-    seam = Seam((Line([0, 0, 0], [1, 0, 0]), Arc([1, 0, 0], [1.5, 0.5, 0], [1, 1, 0]), Line([1, 1, 0], [0, 1, 0])))
+    seam = Seam(
+        (
+            Line([0, 0, 0], [1, 0, 0]),
+            Arc([1, 0, 0], [1.5, 0.5, 0], [1, 1, 0]),
+            Line([1, 1, 0], [0, 1, 0]),
+        )
+    )
     s = discretize(seam, np.eye(3), 0.05)
     np.testing.assert_array_equal(s.p[s.waypoint_sample], seam.waypoints)
     assert seam.length == pytest.approx(1 + np.pi * 0.5 + 1)

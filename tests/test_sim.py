@@ -591,7 +591,9 @@ def test_inverse_dynamics_takes_a_task_or_the_contact_wrench(task, press):
         inverse_dynamics(task.robot, traj, contact=np.zeros((K, 4)))
     # a task: its contact law on its plate, here 1 mm into the torch held at q0
     nh = np.asarray(n) / np.linalg.norm(n)
-    pressed = dataclasses.replace(task, workpiece=Workpiece(point=np.asarray(p) + 0.001 * nh, normal=nh))
+    pressed = dataclasses.replace(
+        task, workpiece=Workpiece(point=np.asarray(p) + 0.001 * nh, normal=nh)
+    )
     by_task = inverse_dynamics(task.robot, traj, contact=pressed)
     task = pressed
     law = ContactParams.from_options(task.contact)

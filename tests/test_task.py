@@ -41,7 +41,9 @@ def test_issue_keys_are_accepted_exactly_as_written(tmp_path):
 def test_robot_path_is_relative_to_the_task_file(tmp_path):
     robot_src = Path(__file__).resolve().parents[1] / "robot" / "simsys6.toml"
     (tmp_path / "robots").mkdir()
-    (tmp_path / "robots" / "mine.toml").write_text(robot_src.read_text().replace('name = "simsys6"', 'name = "mine"'))
+    (tmp_path / "robots" / "mine.toml").write_text(
+        robot_src.read_text().replace('name = "simsys6"', 'name = "mine"')
+    )
     task = load_task(_write(tmp_path, GOOD.replace('"simsys6"', '"robots/mine.toml"')))
     assert task.robot.name == "mine"
 
@@ -64,13 +66,19 @@ def test_tool_table_overrides_the_tcp(tmp_path):
 
 def test_plane_motion_kinds(tmp_path):
     base = GOOD + "[workpiece]\nnormal = [-1, 0, 0]\n[workpiece.motion]\n"
-    ramp = load_task(_write(tmp_path, base + "type = 'ramp'\nstart = 0.0\nend = 0.004\nt0 = 1.0\nt1 = 3.0\n")).workpiece.motion
+    ramp = load_task(
+        _write(tmp_path, base + "type = 'ramp'\nstart = 0.0\nend = 0.004\nt0 = 1.0\nt1 = 3.0\n")
+    ).workpiece.motion
     np.testing.assert_allclose(ramp.offset([0.0, 1.0, 2.0, 3.0, 9.0]), [0, 0, 0.002, 0.004, 0.004])
     np.testing.assert_allclose(ramp.rate([0.5, 2.0, 5.0]), [0, 0.002, 0])
-    sine = load_task(_write(tmp_path, base + "type = 'sine'\namplitude = 0.001\nfrequency = 2.0\n")).workpiece.motion
+    sine = load_task(
+        _write(tmp_path, base + "type = 'sine'\namplitude = 0.001\nfrequency = 2.0\n")
+    ).workpiece.motion
     t = np.linspace(0, 1, 7)
     np.testing.assert_allclose(sine.offset(t), 0.001 * np.sin(4 * np.pi * t))
-    table = load_task(_write(tmp_path, base + "type = 'table'\npoints = [[0, 0], [1, 0.002], [2, 0.0]]\n")).workpiece.motion
+    table = load_task(
+        _write(tmp_path, base + "type = 'table'\npoints = [[0, 0], [1, 0.002], [2, 0.0]]\n")
+    ).workpiece.motion
     np.testing.assert_allclose(table.offset([0.5, 1.5, 4.0]), [0.001, 0.001, 0.0])
     np.testing.assert_allclose(table.rate([0.5, 1.5]), [0.002, -0.002])
 
@@ -83,23 +91,61 @@ BAD = [
     ("unknown robot", GOOD.replace('"simsys6"', '"nosuchbot"'), "robot"),
     ("missing speed", GOOD.replace("speed = 0.01\n", ""), "seam.speed"),
     ("point with two coordinates", GOOD.replace("[0.6, 0.2, 0.1]]", "[0.6, 0.2]]"), "seam.points"),
-    ("one point", GOOD.replace("[[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]", "[[0.6, -0.2, 0.1]]"), "seam.points"),
+    (
+        "one point",
+        GOOD.replace("[[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]", "[[0.6, -0.2, 0.1]]"),
+        "seam.points",
+    ),
     ("repeated point", GOOD.replace("[0.6, 0.2, 0.1]]", "[0.6, -0.2, 0.1]]"), "seam.points[1]"),
     ("NaN coordinate", GOOD.replace("[0.6, 0.2, 0.1]]", "[0.6, nan, 0.1]]"), "seam.points"),
-    ("not orthonormal", GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0],[0,1,0.1]]"), "seam.orientation"),
-    ("reflection", GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0],[0,-1,0]]"), "seam.orientation"),
-    ("orientation 2x3", GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0]]"), "seam.orientation"),
+    (
+        "not orthonormal",
+        GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0],[0,1,0.1]]"),
+        "seam.orientation",
+    ),
+    (
+        "reflection",
+        GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0],[0,-1,0]]"),
+        "seam.orientation",
+    ),
+    (
+        "orientation 2x3",
+        GOOD.replace("[[0,0,1],[1,0,0],[0,1,0]]", "[[0,0,1],[1,0,0]]"),
+        "seam.orientation",
+    ),
     ("zero step", GOOD.replace("step = 0.002", "step = 0.0"), "seam.step"),
     ("negative speed", GOOD.replace("speed = 0.01", "speed = -0.01"), "seam.speed"),
     ("string speed", GOOD.replace("speed = 0.01", "speed = 'fast'"), "seam.speed"),
-    ("points and segments", GOOD + "start = [0, 0, 0]\n[[seam.segment]]\ntype='line'\nto=[1,0,0]\n", "seam"),
-    ("bad segment type", GOOD.replace("points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]\n", "start = [0.6, 0, 0]\n") + "[[seam.segment]]\ntype = 'spline'\nto = [0.6, 0.1, 0]\n", "seam.segment[0].type"),
-    ("collinear arc", GOOD.replace("points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]\n", "start = [0.6, 0, 0]\n") + "[[seam.segment]]\ntype = 'arc'\nvia = [0.6, 0.1, 0]\nto = [0.6, 0.2, 0]\n", "seam.segment[0]"),
+    (
+        "points and segments",
+        GOOD + "start = [0, 0, 0]\n[[seam.segment]]\ntype='line'\nto=[1,0,0]\n",
+        "seam",
+    ),
+    (
+        "bad segment type",
+        GOOD.replace("points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]\n", "start = [0.6, 0, 0]\n")
+        + "[[seam.segment]]\ntype = 'spline'\nto = [0.6, 0.1, 0]\n",
+        "seam.segment[0].type",
+    ),
+    (
+        "collinear arc",
+        GOOD.replace("points = [[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]\n", "start = [0.6, 0, 0]\n")
+        + "[[seam.segment]]\ntype = 'arc'\nvia = [0.6, 0.1, 0]\nto = [0.6, 0.2, 0]\n",
+        "seam.segment[0]",
+    ),
     ("bad mode", GOOD + "[optimize]\norientation = 'free'\n", "optimize.orientation"),
     ("bad branch", GOOD + "[optimize]\nbranch = 'left-up'\n", "optimize.branch"),
-    ("windows in fixed mode", GOOD + "[optimize]\nwork_angle_window_deg = 5.0\n", "optimize.orientation"),
+    (
+        "windows in fixed mode",
+        GOOD + "[optimize]\nwork_angle_window_deg = 5.0\n",
+        "optimize.orientation",
+    ),
     ("non-unit normal", GOOD + "[workpiece]\nnormal = [-2, 0, 0]\n", "workpiece.normal"),
-    ("ramp t1 <= t0", GOOD + "[workpiece.motion]\ntype='ramp'\nstart=0.0\nend=0.1\nt0=2.0\nt1=1.0\n", "workpiece.motion.t1"),
+    (
+        "ramp t1 <= t0",
+        GOOD + "[workpiece.motion]\ntype='ramp'\nstart=0.0\nend=0.1\nt0=2.0\nt1=1.0\n",
+        "workpiece.motion.t1",
+    ),
     ("negative stiffness", GOOD + "[contact]\nk = -10.0\n", "contact.k"),
     ("unknown law", GOOD + "[contact]\nlaw = 'hertz'\n", "contact.law"),
     ("home outside limits", GOOD + "[timing]\nhome = [0, 0, 0, 0, 9, 0]\n", "timing.home"),

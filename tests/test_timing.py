@@ -369,8 +369,13 @@ def test_verified_ratios_of_the_bundled_plan_are_at_most_one():
     """Finite differences of the sampled trajectory never exceed a limit, not even by round-off."""
     task, path, _ = planned("seam_line")
     plan = time_parametrize(task, path)
-    ver = verify_trajectory(task.robot, plan.trajectory, samples=path.samples, speed=task.speed,
-                            steady=plan.cruise_windows)
+    ver = verify_trajectory(
+        task.robot,
+        plan.trajectory,
+        samples=path.samples,
+        speed=task.speed,
+        steady=plan.cruise_windows,
+    )
     for ratio in (ver.velocity_ratio, ver.acceleration_ratio, ver.jerk_ratio):
         assert np.all(ratio <= 1.0)
     assert max(r.max() for r in plan.peak_ratios.values()) <= 1.0

@@ -7,6 +7,8 @@ NLP, ruckig time laws, Meshcat playback and a contact simulation.
 
 from __future__ import annotations
 
+from .contact import ContactParams
+from .dynamics import InverseDynamicsResult, inverse_dynamics
 from .errors import (
     EulerSingularity,
     Infeasible,
@@ -18,21 +20,12 @@ from .errors import (
     Unreachable,
     WeldoptError,
 )
-from .contact import ContactParams
-from .dynamics import InverseDynamicsResult, inverse_dynamics
 from .ik import BRANCHES, IKBatch, IKSolutions, IterativeIKResult, nearest_representative
 from .mdh import MDHRow, fk_mdh, fk_mdh_frames, mdh_transform
-from .robot import JointLimits, LinkInertia, Robot
-from .robot_file import load_robot
 from .nlp import PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
 from .planner import SeamPlan, plan_seam
-from .sim import SimulationResult, StepTooLarge, simulate
-from .seam import Arc, Line, Seam, SeamSamples, discretize
-from .seed import BranchReport, BranchSeed, seed_branches
-from .task import Task, Workpiece, load_task
-from .timing import TimedPlan, time_parametrize
-from .trajectory import Trajectory
-from .verify import Verification, verify_trajectory
+from .robot import JointLimits, LinkInertia, Robot
+from .robot_file import load_robot
 from .rotations import (
     euler_zyx,
     euler_zyx_rate_matrix,
@@ -40,6 +33,13 @@ from .rotations import (
     rotation_from_columns,
     rotation_from_euler_zyx,
 )
+from .seam import Arc, Line, Seam, SeamSamples, discretize
+from .seed import BranchReport, BranchSeed, seed_branches
+from .sim import SimulationResult, StepTooLarge, simulate
+from .task import Task, Workpiece, load_task
+from .timing import TimedPlan, time_parametrize
+from .trajectory import Trajectory
+from .verify import Verification, verify_trajectory
 
 __version__ = "0.1.0"
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
 from .errors import WeldoptError
 
@@ -38,8 +38,10 @@ def read_toml(path: Path, error: ErrorFactory) -> dict[str, Any]:
 
 
 def angle_value(value: Any) -> float:
-    """A number, or a product/quotient of numbers and ``pi`` such as ``"-pi/2"``, ``"2*pi/3"``
-    or ``"-170/180*pi"``, as radians."""
+    """A number, or a product/quotient of numbers and ``pi``, as radians.
+
+    Strings such as ``"-pi/2"``, ``"2*pi/3"`` or ``"-170/180*pi"`` are accepted.
+    """
     if isinstance(value, str):
         text = value.replace(" ", "")
         sign = 1.0
@@ -162,9 +164,7 @@ class Table:
             raise self.fail(key, f"expected true or false, got {value!r}")
         return value
 
-    def array(
-        self, key: str, shape: tuple[int | None, ...], default: Any = _MISSING
-    ) -> np.ndarray:
+    def array(self, key: str, shape: tuple[int | None, ...], default: Any = _MISSING) -> np.ndarray:
         """A finite float array of the given shape (``None`` for a free dimension)."""
         value = self.raw(key, default)
         if value is None:
@@ -176,16 +176,16 @@ class Table:
         value = self.raw(key)
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise self.fail(key, "expected an array of tables")
-        return [Table(v, self.path, f"{self.field(key)}[{i}]", self.error) for i, v in enumerate(value)]
+        return [
+            Table(v, self.path, f"{self.field(key)}[{i}]", self.error) for i, v in enumerate(value)
+        ]
 
     def finish(self) -> None:
         """Reject keys that were never asked for."""
         unknown = sorted(set(self.data) - self.used)
         if unknown:
             known = ", ".join(sorted(self.used)) or "none"
-            raise self.fail(
-                unknown[0], f"unknown key (known keys here: {known})"
-            )
+            raise self.fail(unknown[0], f"unknown key (known keys here: {known})")
 
 
 def _plain_number(value: Any) -> float:
@@ -202,7 +202,9 @@ def as_array(
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise fail(f"expected numbers in an array of shape {_fmt(shape)}") from None
-    if arr.ndim != len(shape) or any(n is not None and n != m for n, m in zip(shape, arr.shape)):
+    if arr.ndim != len(shape) or any(
+        n is not None and n != m for n, m in zip(shape, arr.shape, strict=False)
+    ):
         raise fail(f"expected shape {_fmt(shape)}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         idx = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])

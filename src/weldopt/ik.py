@@ -529,15 +529,19 @@ def _poses(T: object, name: str = "T") -> tuple[np.ndarray, np.ndarray]:
     # Same test as check_rotation (entries of R^T R - I and det - 1 within ROTATION_TOL), on
     # contiguous rows; check_rotation itself runs only to word the error.
     x0, x1, x2, y0, y1, y2, z0, z1, z2 = Tc[[0, 4, 8, 1, 5, 9, 2, 6, 10]]  # columns x, y, z
-    err = np.maximum.reduce([
-        np.abs(x0 * x0 + x1 * x1 + x2 * x2 - 1.0),
-        np.abs(y0 * y0 + y1 * y1 + y2 * y2 - 1.0),
-        np.abs(z0 * z0 + z1 * z1 + z2 * z2 - 1.0),
-        np.abs(x0 * y0 + x1 * y1 + x2 * y2),
-        np.abs(x0 * z0 + x1 * z1 + x2 * z2),
-        np.abs(y0 * z0 + y1 * z1 + y2 * z2),
-        np.abs(x0 * (y1 * z2 - y2 * z1) + x1 * (y2 * z0 - y0 * z2) + x2 * (y0 * z1 - y1 * z0) - 1),
-    ])
+    err = np.maximum.reduce(
+        [
+            np.abs(x0 * x0 + x1 * x1 + x2 * x2 - 1.0),
+            np.abs(y0 * y0 + y1 * y1 + y2 * y2 - 1.0),
+            np.abs(z0 * z0 + z1 * z1 + z2 * z2 - 1.0),
+            np.abs(x0 * y0 + x1 * y1 + x2 * y2),
+            np.abs(x0 * z0 + x1 * z1 + x2 * z2),
+            np.abs(y0 * z0 + y1 * z1 + y2 * z2),
+            np.abs(
+                x0 * (y1 * z2 - y2 * z1) + x1 * (y2 * z0 - y0 * z2) + x2 * (y0 * z1 - y1 * z0) - 1
+            ),
+        ]
+    )
     if not np.all(err <= ROTATION_TOL):
         bad = err > ROTATION_TOL
         k = int(np.flatnonzero(bad)[0])
@@ -1009,7 +1013,7 @@ def ik_nearest(
             lo, hi = robot.limits.position_lower, robot.limits.position_upper
             bad = [
                 f"{b}: q{int(np.argmax((q < lo - LIMIT_TOL) | (q > hi + LIMIT_TOL))) + 1}"
-                for b, q in zip(sol.branches, sol.q)
+                for b, q in zip(sol.branches, sol.q, strict=False)
             ]
             raise Unreachable(
                 "target reachable but no IK branch is within the joint limits "

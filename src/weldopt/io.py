@@ -45,7 +45,7 @@ def write_csv(path: str | Path, header: Sequence[str], columns: Sequence[np.ndar
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
-        for row in zip(*cols):
+        for row in zip(*cols, strict=False):
             w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
     return Path(path)
 

@@ -207,7 +207,9 @@ def build_seam_nlp(
     return SeamNLP(robot, N, formulation, solver, time.perf_counter() - t0, hess, nlp)
 
 
-def _lagrangian_hessian(g1: object, nlp: dict, X: object, P: object, inv_ds: object, w: object) -> object:
+def _lagrangian_hessian(
+    g1: object, nlp: dict, X: object, P: object, inv_ds: object, w: object
+) -> object:
     """The upper triangle of the Hessian of the Lagrangian, assembled from its known structure.
 
     ``L = lam_f f + lam_g . g``: the increment constraints are linear and the objective is
@@ -241,7 +243,9 @@ def _lagrangian_hessian(g1: object, nlp: dict, X: object, P: object, inv_ds: obj
     z = ca.MX.zeros(1, 1)
     diag_row = 2 * w[1] / N + ca.horzcat(z, c) + ca.horzcat(c, z)
     band_row = -ca.horzcat(z, c)
-    nz = ca.vec(h1.map(N)(X, P, ca.reshape(lam_g[: 6 * N], 6, N), lam_f * diag_row, lam_f * band_row))
+    nz = ca.vec(
+        h1.map(N)(X, P, ca.reshape(lam_g[: 6 * N], 6, N), lam_f * diag_row, lam_f * band_row)
+    )
     # sample 0 has no band above it: drop those 6 entries; the rest is in column-major order
     per = 27
     first_band = np.cumsum([0] + [2 + j for j in range(5)])  # positions of the band entries
@@ -257,11 +261,17 @@ def _lagrangian_hessian(g1: object, nlp: dict, X: object, P: object, inv_ds: obj
     sp = ca.Sparsity.triplet(6 * N, 6 * N, R[ok].tolist(), C[ok].tolist())
     hess = ca.MX(sp, nz[keep.tolist()])
     return ca.Function(
-        "nlp_hess_l", [nlp["x"], nlp["p"], lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess"]
+        "nlp_hess_l",
+        [nlp["x"], nlp["p"], lam_f, lam_g],
+        [hess],
+        ["x", "p", "lam_f", "lam_g"],
+        ["hess"],
     )
 
 
-def _seam_frame(samples: SeamSamples, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _seam_frame(
+    samples: SeamSamples, normal: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-sample seam frame: tangent ``t`` in the plate, ``b = n x t``, plate normal ``n``."""
     from .errors import InputError
 
@@ -296,7 +306,10 @@ def torch_angles(R: np.ndarray, samples: SeamSamples, normal: np.ndarray) -> np.
     a = np.asarray(R)[:, :, 2]
     facing = -np.einsum("ij,ij->i", a, n)
     return np.column_stack(
-        [np.arctan2(np.einsum("ij,ij->i", a, b), facing), np.arctan2(np.einsum("ij,ij->i", a, t), facing)]
+        [
+            np.arctan2(np.einsum("ij,ij->i", a, b), facing),
+            np.arctan2(np.einsum("ij,ij->i", a, t), facing),
+        ]
     )
 
 
@@ -364,7 +377,12 @@ def solve_seam_nlp(
     ds = np.diff(samples.s)
     P = _params(problem, samples, normal)
     pvec = np.concatenate(
-        [P.ravel(order="F"), seed.T.ravel(order="F"), 1.0 / ds, [opt.smoothness_weight, opt.seed_weight]]
+        [
+            P.ravel(order="F"),
+            seed.T.ravel(order="F"),
+            1.0 / ds,
+            [opt.smoothness_weight, opt.seed_weight],
+        ]
     )
     # per-sample constraint bounds
     lo_s = np.zeros((6, N))
@@ -394,7 +412,9 @@ def solve_seam_nlp(
     if problem.formulation == "tool_axis":
         a = T[:, :3, 2]
         a_d = samples.R[:, :, 2]
-        axis_err = np.arctan2(np.linalg.norm(np.cross(a, a_d), axis=1), np.einsum("ij,ij->i", a, a_d))
+        axis_err = np.arctan2(
+            np.linalg.norm(np.cross(a, a_d), axis=1), np.einsum("ij,ij->i", a, a_d)
+        )
         ang = torch_angles(T[:, :3, :3], samples, normal) - torch_angles(samples.R, samples, normal)
         window = np.radians([opt.work_angle_window_deg, opt.travel_angle_window_deg])
         rot_err = np.max(np.maximum(np.abs(ang) - window, 0.0), axis=1)
@@ -406,19 +426,31 @@ def solve_seam_nlp(
     inc = np.abs(np.diff(q, axis=0)) / dq_max.T
     problems = []
     if not stats.get("success", False):
-        problems.append(("solver_failed", f"IPOPT: {ipopt_status}", int(np.argmax(pos_err + rot_err))))
+        problems.append(
+            ("solver_failed", f"IPOPT: {ipopt_status}", int(np.argmax(pos_err + rot_err)))
+        )
     if pos_err.max() > opt.position_tol:
         k = int(np.argmax(pos_err))
-        problems.append(("tolerance", f"position error {pos_err[k]:.2e} m > {opt.position_tol:.0e} m", k))
+        problems.append(
+            ("tolerance", f"position error {pos_err[k]:.2e} m > {opt.position_tol:.0e} m", k)
+        )
     if rot_err.max() > opt.orientation_tol:
         k = int(np.argmax(rot_err))
-        problems.append(("tolerance", f"orientation error {rot_err[k]:.2e} rad > {opt.orientation_tol:.0e} rad", k))
+        problems.append(
+            (
+                "tolerance",
+                f"orientation error {rot_err[k]:.2e} rad > {opt.orientation_tol:.0e} rad",
+                k,
+            )
+        )
     if not within.all():
         k = int(np.flatnonzero(~within)[0])
         problems.append(("limits", "a joint is outside its position limits", k))
     if inc.size and inc.max() > 1.0 + 1e-6:
         k = int(np.unravel_index(np.argmax(inc), inc.shape)[0]) + 1
-        problems.append(("joint_speed", "a joint increment exceeds its velocity limit at the travel speed", k))
+        problems.append(
+            ("joint_speed", "a joint increment exceeds its velocity limit at the travel speed", k)
+        )
     if problems:
         status, msg, k = problems[0]
         message = f"{msg} at sample {k} (nearest waypoint {samples.nearest_waypoint(k)})"
@@ -437,9 +469,7 @@ def solve_seam_nlp(
         "seed_min_limit_margin": margin(seed),
     }
     if problem.formulation == "tool_axis":
-        extras["rotation_from_nominal_rad"] = float(
-            np.max(rotation_angle(samples.R, T[:, :3, :3]))
-        )
+        extras["rotation_from_nominal_rad"] = float(np.max(rotation_angle(samples.R, T[:, :3, :3])))
     return PathResult(
         status=status,
         ipopt_status=ipopt_status,

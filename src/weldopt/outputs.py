@@ -17,8 +17,19 @@ from typing import Any
 
 from .errors import InputError
 
-__all__ = ["PlanDir", "load_plan_dir", "has_plan", "load_simulated_motion", "clear_simulation",
-           "PLAN_PLOTS", "SIMULATION_PLOTS", "PATH_CSV", "TRAJECTORY_CSV", "REPORT_JSON", "SIMULATION_CSV"]
+__all__ = [
+    "PlanDir",
+    "load_plan_dir",
+    "has_plan",
+    "load_simulated_motion",
+    "clear_simulation",
+    "PLAN_PLOTS",
+    "SIMULATION_PLOTS",
+    "PATH_CSV",
+    "TRAJECTORY_CSV",
+    "REPORT_JSON",
+    "SIMULATION_CSV",
+]
 
 PATH_CSV = "path.csv"
 TRAJECTORY_CSV = "trajectory.csv"
@@ -90,13 +101,19 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
 
     folder = Path(folder)
     if not has_plan(folder):
-        raise InputError(f"{folder}: not a plan folder (needs {REPORT_JSON} and {TRAJECTORY_CSV}; run 'weldopt plan --out {folder}')")
+        raise InputError(
+            f"{folder}: not a plan folder (needs {REPORT_JSON} and {TRAJECTORY_CSV}; run 'weldopt plan --out {folder}')"
+        )
     report = json.loads((folder / REPORT_JSON).read_text())
     if report.get("status") != "ok":
-        raise InputError(f"{folder}/{REPORT_JSON}: the plan's status is {report.get('status')!r}, not 'ok'")
+        raise InputError(
+            f"{folder}/{REPORT_JSON}: the plan's status is {report.get('status')!r}, not 'ok'"
+        )
     task_file = report.get("task_file")
     if not task_file or not Path(task_file).is_file():
-        raise InputError(f"{folder}/{REPORT_JSON}: task_file {task_file!r} is missing; re-run 'weldopt plan'")
+        raise InputError(
+            f"{folder}/{REPORT_JSON}: task_file {task_file!r} is missing; re-run 'weldopt plan'"
+        )
     return PlanDir(
         path=folder,
         report=report,
@@ -141,4 +158,6 @@ def load_simulated_motion(folder: str | Path, planned: Any) -> Any:
     q = np.column_stack([np.interp(t, t_sim, cols[f"q{i}"]) for i in range(1, 7)])
     qd = np.gradient(q, t, axis=0) if len(t) > 1 else np.zeros_like(q)
     qdd = np.gradient(qd, t, axis=0) if len(t) > 1 else np.zeros_like(q)
-    return Trajectory(t=t, q=q, qd=qd, qdd=qdd, phase=planned.phase[keep], arc_on=planned.arc_on[keep])
+    return Trajectory(
+        t=t, q=q, qd=qd, qdd=qdd, phase=planned.phase[keep], arc_on=planned.arc_on[keep]
+    )

@@ -11,7 +11,14 @@ from pathlib import Path
 from typing import Any
 
 from .io import write_csv, write_json
-from .outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, SIMULATION_CSV, SIMULATION_PLOTS, TRAJECTORY_CSV
+from .outputs import (
+    PATH_CSV,
+    PLAN_PLOTS,
+    REPORT_JSON,
+    SIMULATION_CSV,
+    SIMULATION_PLOTS,
+    TRAJECTORY_CSV,
+)
 from .planner import SeamPlan, plan_seam
 from .task import Task
 

@@ -37,8 +37,11 @@ class SeamPlan:
 
 
 def choose_formulation(task: Task, samples: SeamSamples) -> str:
-    """``"tool_axis"`` for that mode; for a fixed orientation ``"euler_zyx"``, or
-    ``"rotation_matrix"`` when a target is within :data:`EULER_SWITCH_COS` of the Euler singularity."""
+    """The NLP formulation for a task's seam.
+
+    ``"tool_axis"`` for that mode; for a fixed orientation ``"euler_zyx"``, or
+    ``"rotation_matrix"`` when a target is within :data:`EULER_SWITCH_COS` of the Euler singularity.
+    """
     if task.optimize.orientation == "tool_axis":
         return "tool_axis"
     R = samples.R
@@ -62,7 +65,9 @@ def _no_usable_branch(report: BranchReport, samples: SeamSamples) -> Exception:
             sample=k,
             waypoint=w,
         )
-    first = min((s for s in report.seeds), key=lambda s: -1 if s.first_failure is None else s.first_failure)
+    first = min(
+        (s for s in report.seeds), key=lambda s: -1 if s.first_failure is None else s.first_failure
+    )
     k = first.first_failure or 0
     return Infeasible(
         "no IK branch can follow the whole seam:\n" + "\n".join(lines),
@@ -111,7 +116,11 @@ def plan_seam(
     if wanted is not None:
         seed = report.get(wanted)
         if not seed.usable:
-            raise Infeasible(f"branch {wanted!r} cannot follow the seam: {seed.reason} — {seed.detail}", sample=seed.first_failure, joint=seed.joint)
+            raise Infeasible(
+                f"branch {wanted!r} cannot follow the seam: {seed.reason} — {seed.detail}",
+                sample=seed.first_failure,
+                joint=seed.joint,
+            )
         chosen = [seed]
     elif all_branches:
         chosen = list(usable)
@@ -129,7 +138,11 @@ def plan_seam(
     formulation = choose_formulation(task, samples)
     if problem is None or problem.n_samples != len(samples) or problem.formulation != formulation:
         problem = build_seam_nlp(
-            task.robot, len(samples), formulation, tol=task.optimize.tol, max_iter=task.optimize.max_iter
+            task.robot,
+            len(samples),
+            formulation,
+            tol=task.optimize.tol,
+            max_iter=task.optimize.max_iter,
         )
     results = tuple(
         solve_seam_nlp(
@@ -161,6 +174,10 @@ def plan_seam(
                     sample=exc.sample,
                     feasible=exc.feasible,
                 ) from None
-        raise SolverFailed(f"the seam NLP from branch {r.branch!r} did not verify: {r.message}", status=r.ipopt_status, result=r)
+        raise SolverFailed(
+            f"the seam NLP from branch {r.branch!r} did not verify: {r.message}",
+            status=r.ipopt_status,
+            result=r,
+        )
     best_path = min(ok, key=lambda r: r.objective)
     return SeamPlan(path=best_path, branches=report, candidates=results, samples=samples)

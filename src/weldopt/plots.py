@@ -47,7 +47,9 @@ def plot_jacobian_check(check: JacobianCheck, path: str | Path) -> Path:
     ax.axvline(check.best_step, color="k", ls="--", lw=1, label=f"best step {check.best_step:.0e}")
     ax.set_xlabel("finite-difference step Δ [rad]")
     ax.set_ylabel("max |J_analytic − J_numeric|")
-    ax.set_title(f"Central differences vs analytic Jacobian ({int(check.regular.sum())} configurations)")
+    ax.set_title(
+        f"Central differences vs analytic Jacobian ({int(check.regular.sum())} configurations)"
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     return save_figure(fig, path)
@@ -65,7 +67,7 @@ __all__ += [
     "plot_simulation_tracking",
 ]
 
-SIMULATION_PLOTS = dict(zip(("force", "penetration", "tracking"), _SIM_PNGS))
+SIMULATION_PLOTS = dict(zip(("force", "penetration", "tracking"), _SIM_PNGS, strict=False))
 """File names :func:`plot_simulation` writes into its folder."""
 
 

@@ -76,7 +76,14 @@ class JointLimits:
         n = np.shape(self.position_lower)[0] if np.ndim(self.position_lower) == 1 else -1
         if n < 1:
             raise RobotFileError(None, "limits.position_lower", "expected a 1-D array")
-        for name in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "effort"):
+        for name in (
+            "position_lower",
+            "position_upper",
+            "velocity",
+            "acceleration",
+            "jerk",
+            "effort",
+        ):
             object.__setattr__(self, name, _frozen(getattr(self, name), (n,), f"limits.{name}"))
         for j in range(n):
             if not self.position_lower[j] < self.position_upper[j]:
@@ -196,7 +203,9 @@ class Robot:
         self.source = None if source is None else str(source)
         self.limits = limits if limits is not None else JointLimits.default(n)
         if self.limits.velocity.shape != (n,):
-            raise RobotFileError(source, "limits", f"limits are for {self.limits.velocity.shape[0]} joints, not {n}")
+            raise RobotFileError(
+                source, "limits", f"limits are for {self.limits.velocity.shape[0]} joints, not {n}"
+            )
         self.links = tuple(links) if links is not None else _default_links(self.rows)
         if len(self.links) != n:
             raise RobotFileError(source, "links", f"expected {n} links, got {len(self.links)}")
@@ -226,7 +235,9 @@ class Robot:
             raise RobotFileError(source, "gravity", "expected 3 finite values [m/s^2]")
         g.setflags(write=False)
         self.gravity = g
-        names = tuple(joint_names) if joint_names is not None else tuple(f"q{i + 1}" for i in range(n))
+        names = (
+            tuple(joint_names) if joint_names is not None else tuple(f"q{i + 1}" for i in range(n))
+        )
         if len(names) != n or len(set(names)) != n:
             raise RobotFileError(source, "joint.name", "joint names must be unique, one per joint")
         self.joint_names = names
@@ -279,7 +290,7 @@ class Robot:
         model.gravity = pin.Motion(np.asarray(self.gravity), np.zeros(3))
         parent = 0
         lim = self.limits
-        for i, (row, link) in enumerate(zip(self.rows, self.links)):
+        for i, (row, link) in enumerate(zip(self.rows, self.links, strict=False)):
             ca, sa = math.cos(row.alpha), math.sin(row.alpha)
             co, so = math.cos(row.theta_offset), math.sin(row.theta_offset)
             R_x = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
@@ -296,15 +307,33 @@ class Robot:
                 np.array([lim.position_lower[i]]),
                 np.array([lim.position_upper[i]]),
             )
-            model.appendBodyToJoint(jid, pin.Inertia(link.mass, np.asarray(link.com), np.asarray(link.inertia)), pin.SE3.Identity())
+            model.appendBodyToJoint(
+                jid,
+                pin.Inertia(link.mass, np.asarray(link.com), np.asarray(link.inertia)),
+                pin.SE3.Identity(),
+            )
             fid = model.addJointFrame(jid)
             model.addBodyFrame(f"link{i + 1}", jid, pin.SE3.Identity(), fid)
             parent = jid
         flange = model.addFrame(
-            pin.Frame("flange", parent, model.getFrameId(f"link{len(self.rows)}"), pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+            pin.Frame(
+                "flange",
+                parent,
+                model.getFrameId(f"link{len(self.rows)}"),
+                pin.SE3.Identity(),
+                pin.FrameType.OP_FRAME,
+            )
         )
         T = self.T_6_tcp
-        model.addFrame(pin.Frame("tcp", parent, flange, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), pin.FrameType.OP_FRAME))
+        model.addFrame(
+            pin.Frame(
+                "tcp",
+                parent,
+                flange,
+                pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()),
+                pin.FrameType.OP_FRAME,
+            )
+        )
         return model
 
     # ------------------------------------------------------------------ helpers
@@ -319,7 +348,9 @@ class Robot:
         try:
             return self._frame_ids[key]
         except KeyError:
-            raise InputError(f"unknown frame {frame!r}; choose one of {', '.join(FRAMES)}") from None
+            raise InputError(
+                f"unknown frame {frame!r}; choose one of {', '.join(FRAMES)}"
+            ) from None
 
     def _q(self, q: object, name: str = "q") -> np.ndarray:
         try:
@@ -327,7 +358,9 @@ class Robot:
         except (TypeError, ValueError):
             raise InputError(f"{name} must be numeric, got {q!r}") from None
         if arr.shape[-1:] != (self.nq,) or arr.ndim > 2:
-            raise InputError(f"{name} must have shape ({self.nq},) or (N, {self.nq}), got {arr.shape}")
+            raise InputError(
+                f"{name} must have shape ({self.nq},) or (N, {self.nq}), got {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise InputError(f"{name} has non-finite entries")
         return arr
@@ -460,7 +493,11 @@ class Robot:
     # ------------------------------------------------------------------ inverse kinematics
     # Thin delegates: the algorithms live in weldopt.ik (closed form and iterative).
     def ik(
-        self, T: object, q_ref: object = None, branch: str | int | None = None, frame: str = "flange"
+        self,
+        T: object,
+        q_ref: object = None,
+        branch: str | int | None = None,
+        frame: str = "flange",
     ) -> Any:
         """Closed-form inverse kinematics of ``T_0_6`` (all 8 branches, or one).
 
@@ -490,7 +527,9 @@ class Robot:
         """The closed-form solution nearest to ``q_ref``; see :func:`weldopt.ik.ik_nearest`."""
         from .ik import ik_nearest
 
-        return ik_nearest(self, T, q_ref, weights=weights, frame=frame, respect_limits=respect_limits)
+        return ik_nearest(
+            self, T, q_ref, weights=weights, frame=frame, respect_limits=respect_limits
+        )
 
     def ik_iterative(self, T: object, q0: object, **options: Any) -> Any:
         """Iterative IK through the differential model; see :func:`weldopt.ik.solve_ik_iterative`."""

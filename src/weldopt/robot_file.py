@@ -95,9 +95,11 @@ def _parse(top: Table, path: Path) -> Robot:
             lo, hi = -np.pi, np.pi
         else:
             pos = as_array(
-                [_angle(jt, "position", v) for v in raw_pos] if isinstance(raw_pos, list) else raw_pos,
+                [_angle(jt, "position", v) for v in raw_pos]
+                if isinstance(raw_pos, list)
+                else raw_pos,
                 (2,),
-                lambda m: jt.fail("position", m),
+                lambda m, jt=jt: jt.fail("position", m),
             )
             lo, hi = pos
             if not lo < hi:

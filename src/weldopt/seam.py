@@ -40,7 +40,9 @@ class Line:
         object.__setattr__(self, "start", _vec3(self.start, "line start"))
         object.__setattr__(self, "end", _vec3(self.end, "line end"))
         if self.length < MIN_SEGMENT_LENGTH:
-            raise InputError(f"line from {self.start.tolist()} to {self.end.tolist()} has zero length")
+            raise InputError(
+                f"line from {self.start.tolist()} to {self.end.tolist()} has zero length"
+            )
 
     @property
     def length(self) -> float:
@@ -82,14 +84,19 @@ class Arc:
         n = np.cross(ab, ac)
         nn = float(np.linalg.norm(n))
         scale = max(float(np.linalg.norm(ab)), float(np.linalg.norm(ac)), MIN_SEGMENT_LENGTH)
-        if nn < 1e-9 * scale**2 or min(np.linalg.norm(ab), np.linalg.norm(c - b)) < MIN_SEGMENT_LENGTH:
+        if (
+            nn < 1e-9 * scale**2
+            or min(np.linalg.norm(ab), np.linalg.norm(c - b)) < MIN_SEGMENT_LENGTH
+        ):
             raise InputError(
                 f"arc {a.tolist()} -> via {b.tolist()} -> {c.tolist()}: the three points are "
                 "collinear or repeated, no circle passes through them"
             )
         axis = n / nn
         # circumcentre of the triangle (a, b, c)
-        center = a + (np.dot(ac, ac) * np.cross(n, ab) + np.dot(ab, ab) * np.cross(ac, n)) / (2.0 * nn**2)
+        center = a + (np.dot(ac, ac) * np.cross(n, ab) + np.dot(ab, ab) * np.cross(ac, n)) / (
+            2.0 * nn**2
+        )
         radius = float(np.linalg.norm(a - center))
         e1 = (a - center) / radius
         e2 = np.cross(axis, e1)
@@ -110,7 +117,9 @@ class Arc:
         """Points at fractions ``u`` ``(K,)`` of the arc length, ``(K, 3)``; exact at the ends."""
         u = np.asarray(u, dtype=float)
         th = u * self.angle  # type: ignore[attr-defined]
-        p = self.center + self.radius * (np.cos(th)[:, None] * self._e1 + np.sin(th)[:, None] * self._e2)  # type: ignore[attr-defined]
+        p = self.center + self.radius * (
+            np.cos(th)[:, None] * self._e1 + np.sin(th)[:, None] * self._e2
+        )  # type: ignore[attr-defined]
         p[u == 0.0] = self.start
         p[u == 1.0] = self.end
         return p
@@ -140,7 +149,9 @@ class Seam:
         for i in range(1, len(self.segments)):
             gap = np.linalg.norm(self.segments[i].start - self.segments[i - 1].end)
             if gap > 1e-12:
-                raise InputError(f"segment {i} does not start where segment {i - 1} ends (gap {gap:.3e} m)")
+                raise InputError(
+                    f"segment {i} does not start where segment {i - 1} ends (gap {gap:.3e} m)"
+                )
 
     @classmethod
     def polyline(cls, points: Sequence[Sequence[float]]) -> Seam:
@@ -206,7 +217,13 @@ def discretize(seam: Seam, R_0_tcp: np.ndarray, step: float) -> SeamSamples:
     """
     if not (math.isfinite(step) and step > 0.0):
         raise InputError(f"step must be a positive finite length [m], got {step!r}")
-    ps, ts, ss, segs, wps = [seam.segments[0].start[None, :]], [seam.segments[0].tangent(np.zeros(1))], [np.zeros(1)], [np.zeros(1, dtype=int)], [0]
+    ps, ts, ss, segs, wps = (
+        [seam.segments[0].start[None, :]],
+        [seam.segments[0].tangent(np.zeros(1))],
+        [np.zeros(1)],
+        [np.zeros(1, dtype=int)],
+        [0],
+    )
     s0 = 0.0
     count = 1
     for i, seg in enumerate(seam.segments):

@@ -108,7 +108,9 @@ class BranchReport:
         for s in self.seeds:
             if s.branch == label:
                 return s
-        raise InputError(f"unknown branch {label!r}; choose one of {', '.join(x.branch for x in self.seeds)}")
+        raise InputError(
+            f"unknown branch {label!r}; choose one of {', '.join(x.branch for x in self.seeds)}"
+        )
 
     def as_list(self) -> list[dict]:
         """JSON-ready list, one entry per branch."""
@@ -116,7 +118,12 @@ class BranchReport:
 
 
 def _follow(
-    robot: Robot, samples: SeamSamples, label: str, qb: np.ndarray, valid: np.ndarray, q_start: np.ndarray
+    robot: Robot,
+    samples: SeamSamples,
+    label: str,
+    qb: np.ndarray,
+    valid: np.ndarray,
+    q_start: np.ndarray,
 ) -> BranchSeed:
     from .ik import nearest_representative
 
@@ -159,9 +166,7 @@ def _follow(
     if fail is not None:
         waypoint = samples.nearest_waypoint(fail)
         q[fail:] = prev
-        detail = (
-            f"sample {fail} (s = {samples.s[fail]:.4f} m, nearest waypoint {waypoint}): {why}"
-        )
+        detail = f"sample {fail} (s = {samples.s[fail]:.4f} m, nearest waypoint {waypoint}): {why}"
     span = lim.position_upper - lim.position_lower
     upto = N if fail is None else max(fail, 1)
     margin = np.minimum(q[:upto] - lim.position_lower, lim.position_upper - q[:upto]) / span
@@ -181,7 +186,9 @@ def _follow(
     )
 
 
-def seed_branches(robot: Robot, samples: SeamSamples, q_start: np.ndarray | None = None) -> BranchReport:
+def seed_branches(
+    robot: Robot, samples: SeamSamples, q_start: np.ndarray | None = None
+) -> BranchReport:
     """Follow each closed-form IK branch along the seam.
 
     Args:

@@ -70,7 +70,9 @@ class PlaneMotion:
             u = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
             return p["start"] + u * (p["end"] - p["start"])
         if self.kind == "sine":
-            return p["mean"] + p["amplitude"] * np.sin(2 * math.pi * p["frequency"] * t + p["phase"])
+            return p["mean"] + p["amplitude"] * np.sin(
+                2 * math.pi * p["frequency"] * t + p["phase"]
+            )
         pts = p["points"]
         return np.interp(t, pts[:, 0], pts[:, 1])
 
@@ -309,7 +311,9 @@ def _robot(top: Table, path: Path) -> Robot:
 def _seam(t: Table) -> Seam:
     has_points, has_segments = t.has("points"), t.has("segment")
     if has_points == has_segments:
-        raise t.fail(None, "give either 'points' (a polyline) or 'start' with [[seam.segment]] tables")
+        raise t.fail(
+            None, "give either 'points' (a polyline) or 'start' with [[seam.segment]] tables"
+        )
     try:
         if has_points:
             pts = t.array("points", (None, 3))
@@ -403,14 +407,19 @@ def _optimize(t: Table | None) -> OptimizeOptions:
         from .ik import BRANCHES
 
         if branch not in BRANCHES:
-            raise t.fail("branch", f"must be 'auto' or one of {', '.join(map(repr, BRANCHES))}; got {branch!r}")
+            raise t.fail(
+                "branch",
+                f"must be 'auto' or one of {', '.join(map(repr, BRANCHES))}; got {branch!r}",
+            )
     max_iter = t.raw("max_iter", default=d.max_iter)
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise t.fail("max_iter", f"must be a positive integer, got {max_iter!r}")
     o = OptimizeOptions(
         orientation=t.string("orientation", default=d.orientation, choices=ORIENTATION_MODES),
         branch=branch,
-        smoothness_weight=t.number("smoothness_weight", default=d.smoothness_weight, nonnegative=True),
+        smoothness_weight=t.number(
+            "smoothness_weight", default=d.smoothness_weight, nonnegative=True
+        ),
         seed_weight=t.number("seed_weight", default=d.seed_weight, nonnegative=True),
         work_angle_window_deg=t.number("work_angle_window_deg", default=0.0, nonnegative=True),
         travel_angle_window_deg=t.number("travel_angle_window_deg", default=0.0, nonnegative=True),

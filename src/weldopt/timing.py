@@ -1228,7 +1228,9 @@ def time_parametrize(
     s_path = np.asarray(path.s, dtype=float)
 
     # --- the seam pieces and their laws (speed checked first: the most useful error)
-    seam_paths, worst = check_travel_speed(samples, q_path, task.speed, lim, getattr(task, "seam", None), s=s_path)
+    seam_paths, worst = check_travel_speed(
+        samples, q_path, task.speed, lim, getattr(task, "seam", None), s=s_path
+    )
     seam_laws = [time_path(p, lim, task.speed, what="travel speed") for p in seam_paths]
     for law in seam_laws:
         if not law.cruise_reached and short_seam == "error":

@@ -53,7 +53,14 @@ class Trajectory:
 
     def __post_init__(self) -> None:
         K = np.shape(self.t)[0]
-        shapes = {"t": (K,), "q": (K, 6), "qd": (K, 6), "qdd": (K, 6), "phase": (K,), "arc_on": (K,)}
+        shapes = {
+            "t": (K,),
+            "q": (K, 6),
+            "qd": (K, 6),
+            "qdd": (K, 6),
+            "phase": (K,),
+            "arc_on": (K,),
+        }
         for name, shape in shapes.items():
             a = np.asarray(getattr(self, name))
             if a.shape != shape:

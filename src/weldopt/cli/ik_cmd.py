@@ -21,26 +21,49 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
     )
     add_robot_argument(p)
     p.add_argument(
-        "--xyz", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+        "--xyz",
+        nargs=3,
+        type=float,
+        required=True,
+        metavar=("X", "Y", "Z"),
         help="target position in the base frame [m]",
     )
     rot = p.add_mutually_exclusive_group()
     rot.add_argument(
-        "--rot", nargs=9, type=float, metavar="R",
+        "--rot",
+        nargs=9,
+        type=float,
+        metavar="R",
         help="target rotation R11 R12 R13 R21 ... R33, row by row (default: the course's seam "
         "orientation [[0,0,1],[1,0,0],[0,1,0]])",
     )
     rot.add_argument(
-        "--euler", nargs=3, type=float, metavar=("A", "B", "G"),
+        "--euler",
+        nargs=3,
+        type=float,
+        metavar=("A", "B", "G"),
         help="target rotation as Euler ZYX angles alpha beta gamma [deg], R = Rz(A) Ry(B) Rx(G)",
     )
-    p.add_argument("--frame", choices=("flange", "tcp"), default="flange",
-                   help="the pose is that of the flange (T_0_6, default) or of the TCP")
-    p.add_argument("--ref", nargs=6, type=float, metavar="Q",
-                   help="reference configuration [deg]: 2 pi representatives and free joints at "
-                   "singularities (default: zero)")
-    p.add_argument("--method", choices=("dls", "newton"), default="dls",
-                   help="iterative method (default: dls, damped least squares)")
+    p.add_argument(
+        "--frame",
+        choices=("flange", "tcp"),
+        default="flange",
+        help="the pose is that of the flange (T_0_6, default) or of the TCP",
+    )
+    p.add_argument(
+        "--ref",
+        nargs=6,
+        type=float,
+        metavar="Q",
+        help="reference configuration [deg]: 2 pi representatives and free joints at "
+        "singularities (default: zero)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("dls", "newton"),
+        default="dls",
+        help="iterative method (default: dls, damped least squares)",
+    )
     p.add_argument("--tol", type=float, default=1e-10, help="iterative tolerance [m] and [rad]")
     p.add_argument("--max-iter", type=int, default=100, help="iterative iteration limit")
     return p
@@ -78,11 +101,15 @@ def run(args: argparse.Namespace) -> int:
         f"[bold]{robot.name}[/]: closed-form IK of T_0_{'6' if args.frame == 'flange' else 'tcp'}, "
         + escape(f"p = {np.round(T[:3, 3], 6).tolist()} m, R rows = {np.round(R, 6).tolist()}")
     )
-    flags = [name for name, on in (
-        ("shoulder singular (q1 from the reference)", sol.shoulder_singular),
-        ("elbow stretched/folded (elbow branches coincide)", sol.elbow_singular),
-        ("wrist centre at the shoulder (q1, q2 from the reference)", sol.wrist_at_shoulder),
-    ) if on]
+    flags = [
+        name
+        for name, on in (
+            ("shoulder singular (q1 from the reference)", sol.shoulder_singular),
+            ("elbow stretched/folded (elbow branches coincide)", sol.elbow_singular),
+            ("wrist centre at the shoulder (q1, q2 from the reference)", sol.wrist_at_shoulder),
+        )
+        if on
+    ]
     if flags:
         out.print("  [yellow]" + "; ".join(flags) + "[/]")
     lo, hi = robot.limits.position_lower, robot.limits.position_upper
@@ -94,29 +121,45 @@ def run(args: argparse.Namespace) -> int:
     t.add_column("within limits", no_wrap=True)
     t.add_column("residual", justify="right")
     t.add_column("flags", no_wrap=True)
-    for k, (label, q) in enumerate(zip(sol.branches, sol.q)):
+    for k, (label, q) in enumerate(zip(sol.branches, sol.q, strict=False)):
         if sol.within_limits[k]:
             lim = "[green]yes[/]"
         else:
             out_j = np.flatnonzero((q < lo - 1e-9) | (q > hi + 1e-9))
             lim = "[red]no[/] (" + ", ".join(f"q{j + 1}" for j in out_j) + ")"
         t.add_row(
-            str(k), label, *(f"{v + 0.0:9.3f}" for v in np.degrees(q)), lim,
-            f"{sol.residual[k]:.1e}", "wrist singular" if sol.wrist_singular[k] else "",
+            str(k),
+            label,
+            *(f"{v + 0.0:9.3f}" for v in np.degrees(q)),
+            lim,
+            f"{sol.residual[k]:.1e}",
+            "wrist singular" if sol.wrist_singular[k] else "",
         )
     out.print(t)
 
     home = np.round(np.degrees(robot.home), 1).tolist()
     it = Table(title=escape(f"iterative IK from home {home} deg ({args.method})"))
-    for c in ("Jacobian", "status", "iterations", "time [ms]", "residual", "q [deg]",
-              "nearest branch"):
+    for c in (
+        "Jacobian",
+        "status",
+        "iterations",
+        "time [ms]",
+        "residual",
+        "q [deg]",
+        "nearest branch",
+    ):
         left = c in ("Jacobian", "status", "q [deg]", "nearest branch")
         it.add_column(escape(c), justify="left" if left else "right", no_wrap=True)
     for jac in ("analytic", "numeric"):
         try:
             res = robot.ik_iterative(
-                T, robot.home, jacobian=jac, method=args.method, tol=args.tol,
-                max_iter=args.max_iter, frame=args.frame,
+                T,
+                robot.home,
+                jacobian=jac,
+                method=args.method,
+                tol=args.tol,
+                max_iter=args.max_iter,
+                frame=args.frame,
             )
         except EulerSingularity as exc:  # the target itself: Euler ZYX coordinates undefined
             out.print(f"[yellow]iterative IK not applicable to this target[/]: {escape(str(exc))}")
@@ -126,8 +169,13 @@ def run(args: argparse.Namespace) -> int:
         k = int(np.argmin(dist))
         near = f"{sol.branches[k]} ({np.degrees(dist[k]):.1e} deg)"
         it.add_row(
-            jac, status, str(res.iterations), f"{res.time * 1e3:.2f}", f"{res.residual:.1e}",
-            " ".join(f"{v + 0.0:.3f}" for v in np.degrees(res.q)), near,
+            jac,
+            status,
+            str(res.iterations),
+            f"{res.time * 1e3:.2f}",
+            f"{res.residual:.1e}",
+            " ".join(f"{v + 0.0:.3f}" for v in np.degrees(res.q)),
+            near,
         )
     out.print(it)
     return 0

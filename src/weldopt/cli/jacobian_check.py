@@ -41,11 +41,17 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     with progress(f"Jacobians at {args.samples} configurations", args.samples) as advance:
         check = check_jacobians(
-            robot, args.samples, np.random.default_rng(args.seed), step=args.step,
-            frame=args.frame, on_sample=advance,
+            robot,
+            args.samples,
+            np.random.default_rng(args.seed),
+            step=args.step,
+            frame=args.frame,
+            on_sample=advance,
         )
     reg = check.regular
-    out.print(f"[bold]{robot.name}[/]: analytic vs numeric Jacobian dX/dq, X = (p, alpha, beta, gamma), frame {args.frame}")
+    out.print(
+        f"[bold]{robot.name}[/]: analytic vs numeric Jacobian dX/dq, X = (p, alpha, beta, gamma), frame {args.frame}"
+    )
     out.print(
         f"  {check.q.shape[0]} configurations, {int(reg.sum())} regular; "
         f"{int(check.near_singular.sum())} near a robot singularity (|det J| < {SINGULAR_DET:g} m^3), "
@@ -60,12 +66,14 @@ def run(args: argparse.Namespace) -> int:
     for c in ("step [rad]", "median", "max"):
         t.add_column(c, justify="right")
     med, mx = check.sweep_median, np.max(check.sweep[reg], axis=0)
-    for h, a, b in zip(check.steps, med, mx):
+    for h, a, b in zip(check.steps, med, mx, strict=False):
         mark = " <- best" if h == check.best_step else ""
         t.add_row(f"{h:.0e}", f"{a:.2e}{mark}", f"{b:.2e}")
     out.print(t)
     best = int(np.argmin(med))
-    out.print(f"  best step {check.best_step:.0e}: median error {med[best]:.2e}, max {mx[best]:.2e}")
+    out.print(
+        f"  best step {check.best_step:.0e}: median error {med[best]:.2e}, max {mx[best]:.2e}"
+    )
     flagged = np.flatnonzero(~reg)
     for k in flagged[:10]:
         why = []
@@ -75,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
             why.append(f"cos beta = {check.cos_beta[k]:.1e}")
         e = check.error[k]
         es = "n/a (Euler singular)" if not np.isfinite(e) else f"{e:.2e}"
-        out.print(f"  flagged #{k}: q = {np.round(check.q[k], 3).tolist()} ({', '.join(why)}), error {es}")
+        out.print(
+            f"  flagged #{k}: q = {np.round(check.q[k], 3).tolist()} ({', '.join(why)}), error {es}"
+        )
     if flagged.size > 10:
         out.print(f"  ... and {flagged.size - 10} more flagged configurations")
     if args.plot:

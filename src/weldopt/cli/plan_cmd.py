@@ -17,8 +17,12 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
     p.add_argument("task", nargs="?", help="task file (TOML); default: the bundled example")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
     p.add_argument("--branch", metavar="LABEL", help="force an IK branch (see the branch report)")
-    p.add_argument("--all-branches", action="store_true", help="solve every usable branch, keep the best")
-    p.add_argument("--plot", action="store_true", help="also write PNG plots into the output folder")
+    p.add_argument(
+        "--all-branches", action="store_true", help="solve every usable branch, keep the best"
+    )
+    p.add_argument(
+        "--plot", action="store_true", help="also write PNG plots into the output folder"
+    )
     p.add_argument("--view", action="store_true", help="play the result in Meshcat at the end")
     p.add_argument("--zmq-url", help="with --view: a running meshcat-server's ZMQ URL")
     return p
@@ -58,12 +62,18 @@ def run(args: argparse.Namespace) -> int:
     out = console()
     err = console(stderr=True)
     task = load_task(args.task)
-    out.print(f"[bold]weldopt plan[/]: {task.path} ({len(task.samples())} samples, "
-              f"{task.seam.length:.3f} m at {task.speed * 1000:.1f} mm/s, robot {task.robot.name})")
+    out.print(
+        f"[bold]weldopt plan[/]: {task.path} ({len(task.samples())} samples, "
+        f"{task.seam.length:.3f} m at {task.speed * 1000:.1f} mm/s, robot {task.robot.name})"
+    )
     try:
         with err.status("planning...") as status:
             outcome = run_plan(
-                task, args.out, branch=args.branch, all_branches=args.all_branches, plot=args.plot,
+                task,
+                args.out,
+                branch=args.branch,
+                all_branches=args.all_branches,
+                plot=args.plot,
                 on_stage=lambda m: status.update(f"planning: {m}..."),
             )
     except WeldoptError:
@@ -79,7 +89,13 @@ def run(args: argparse.Namespace) -> int:
             t.add_column(c)
         for r in seam.candidates:
             mark = " <- chosen" if r is seam.path else ""
-            t.add_row(r.branch + mark, r.status, f"{r.objective:.6g}", str(r.iterations), f"{r.extras['joint_motion_rad']:.3f}")
+            t.add_row(
+                r.branch + mark,
+                r.status,
+                f"{r.objective:.6g}",
+                str(r.iterations),
+                f"{r.extras['joint_motion_rad']:.3f}",
+            )
         out.print(t)
     p = seam.path
     out.print(
@@ -89,7 +105,11 @@ def run(args: argparse.Namespace) -> int:
     )
     if p.extras.get("formulation") == "tool_axis":
         x = p.extras
-        saved = 1.0 - x["joint_motion_rad"] / x["seed_joint_motion_rad"] if x["seed_joint_motion_rad"] else 0.0
+        saved = (
+            1.0 - x["joint_motion_rad"] / x["seed_joint_motion_rad"]
+            if x["seed_joint_motion_rad"]
+            else 0.0
+        )
         out.print(
             f"tool_axis: joint motion {x['joint_motion_rad']:.3f} rad against "
             f"{x['seed_joint_motion_rad']:.3f} rad with the orientation fixed ({saved:+.0%} saved); "
@@ -104,7 +124,10 @@ def run(args: argparse.Namespace) -> int:
         out.print("trajectory: " + ", ".join(f"{k} {v:.2f} s" for k, v in d.items()))
     ver = rep.get("verification", {})
     if ver:
-        out.print(f"verification: {'[green]ok[/]' if ver.get('ok') else '[red]failed[/]'} — " + ver.get("summary", ""))
+        out.print(
+            f"verification: {'[green]ok[/]' if ver.get('ok') else '[red]failed[/]'} — "
+            + ver.get("summary", "")
+        )
     for f in outcome.files:
         out.print(f"  wrote {f}")
     if args.view:

@@ -67,9 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
         motion = load_simulated_motion(args.dir, plan.trajectory)
     if args.html:
-        path = write_html(
-            args.html, robot, motion, plan.task, fps=args.fps, zmq_url=args.zmq_url
-        )
+        path = write_html(args.html, robot, motion, plan.task, fps=args.fps, zmq_url=args.zmq_url)
         size = path.stat().st_size / 1e6
         print(f"viewer: wrote {path} ({size:.1f} MB, {motion.duration:.1f} s animation)")
         return 0
