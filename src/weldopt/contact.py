@@ -141,8 +141,8 @@ def smoothstep(u: np.ndarray | float) -> np.ndarray:
     Returns:
         Same shape as ``u``, in ``[0, 1]``.
     """
-    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-    return u * u * (3.0 - 2.0 * u)
+    x = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
 
 
 def linear_force(

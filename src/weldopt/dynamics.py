@@ -13,7 +13,7 @@ Jacobian. Each function here uses its own ``pinocchio.Data``, never the robot's.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -21,6 +21,8 @@ from .contact import ContactParams, as_contact_params, normal_force, penetration
 from .errors import InputError, LimitViolation
 
 if TYPE_CHECKING:
+    import numpy.typing as npt
+
     from .robot import Robot
     from .task import Workpiece
     from .trajectory import Trajectory
@@ -111,7 +113,7 @@ def gravity_torque(robot: Robot, q: object) -> np.ndarray:
     qa = _configs(robot, q)
     data = robot.model.createData()
     out = np.array([pin.computeGeneralizedGravity(robot.model, data, qk) for qk in qa])
-    return out[0] if np.ndim(q) == 1 else out
+    return out[0] if np.ndim(cast("npt.ArrayLike", q)) == 1 else out
 
 
 def mass_matrix(robot: Robot, q: object) -> np.ndarray:
@@ -132,7 +134,7 @@ def mass_matrix(robot: Robot, q: object) -> np.ndarray:
     for k, qk in enumerate(qa):
         M = np.array(pin.crba(robot.model, data, qk))
         out[k] = np.triu(M) + np.triu(M, 1).T
-    return out[0] if np.ndim(q) == 1 else out
+    return out[0] if np.ndim(cast("npt.ArrayLike", q)) == 1 else out
 
 
 def effective_mass(robot: Robot, q: object, direction: object, frame: str = "tcp") -> np.ndarray:
@@ -168,7 +170,7 @@ def effective_mass(robot: Robot, q: object, direction: object, frame: str = "tcp
         Minv = np.triu(Minv) + np.triu(Minv, 1).T
         inv_m = float(Jn @ Minv @ Jn)
         out[k] = np.inf if inv_m <= 1e-12 else 1.0 / inv_m
-    return out[0] if np.ndim(q) == 1 else out
+    return out[0] if np.ndim(cast("npt.ArrayLike", q)) == 1 else out
 
 
 def inverse_dynamics(
@@ -210,6 +212,7 @@ def inverse_dynamics(
 
     wrench = None
     if hasattr(contact, "workpiece") and hasattr(contact, "contact"):  # a Task
+        assert contact is not None  # hasattr(None, ...) is False
         workpiece = contact.workpiece if workpiece is None else workpiece
         contact = contact.contact
     elif contact is not None and not hasattr(contact, "law"):

@@ -45,7 +45,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -54,6 +54,8 @@ from .mdh import MDHRow
 from .rotations import ROTATION_TOL, check_rotation, euler_zyx, rotation_angle, wrap_angle
 
 if TYPE_CHECKING:
+    import numpy.typing as npt
+
     from .robot import JointLimits, Robot
 
 __all__ = [
@@ -511,7 +513,9 @@ def _poses(T: object, name: str = "T") -> tuple[np.ndarray, np.ndarray]:
     if single:
         A = A[None]
     if A.ndim != 3 or A.shape[1:] != (4, 4):
-        raise InputError(f"{name} must have shape (4, 4) or (N, 4, 4), got {np.shape(T)}")
+        raise InputError(
+            f"{name} must have shape (4, 4) or (N, 4, 4), got {np.shape(cast('npt.ArrayLike', T))}"
+        )
 
     def where(bad: np.ndarray) -> str:
         return name if single else f"{name}[{int(np.flatnonzero(bad)[0])}]"
@@ -945,8 +949,10 @@ def solve_ik(
         raise InputError(f"T is not a numeric array: {exc}") from None
     if A.shape != (4, 4):
         raise InputError(f"T must have shape (4, 4), got {A.shape}; use solve_ik_batch for stacks")
-    if q_ref is not None and np.shape(q_ref) != (6,):
-        raise InputError(f"q_ref must have shape (6,), got {np.shape(q_ref)}")
+    if q_ref is not None and np.shape(cast("npt.ArrayLike", q_ref)) != (6,):
+        raise InputError(
+            f"q_ref must have shape (6,), got {np.shape(cast('npt.ArrayLike', q_ref))}"
+        )
     idx = None if branch is None else branch_index(branch)
     batch = solve_ik_batch(robot, A, q_ref, frame=frame, residual=False)
     if not batch.reachable[0]:
@@ -1104,8 +1110,8 @@ def solve_ik_iterative(
         raise InputError(f"max_iter must be an integer >= 0, got {max_iter!r}")
     frame = _frame(frame)
     A, _ = _poses(T)
-    if A.shape[0] != 1 or np.ndim(T) != 2:
-        raise InputError(f"T must have shape (4, 4), got {np.shape(T)}")
+    if A.shape[0] != 1 or np.ndim(cast("npt.ArrayLike", T)) != 2:
+        raise InputError(f"T must have shape (4, 4), got {np.shape(cast('npt.ArrayLike', T))}")
     Tt = A[0]
     try:
         q = np.array(q0, dtype=float)

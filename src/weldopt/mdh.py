@@ -154,7 +154,7 @@ def fk_mdh_frames(rows: Sequence[MDHRow], q: Any) -> list[Any]:
 
         if q.numel() != len(rows):
             raise ValueError(f"q has {q.numel()} entries, the robot has {len(rows)} joints")
-        T = casadi.SX.eye(4) if isinstance(q, casadi.SX) else casadi.MX.eye(4)
+        T: Any = casadi.SX.eye(4) if isinstance(q, casadi.SX) else casadi.MX.eye(4)
         frames = []
         for i, row in enumerate(rows):
             T = casadi.mtimes(T, mdh_transform(row, q[i]))

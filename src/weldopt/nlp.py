@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .seam import SeamSamples
+
+if TYPE_CHECKING:
+    import casadi
+
+    from .task import OptimizeOptions
 
 __all__ = [
     "PathResult",
@@ -104,7 +110,7 @@ class SeamNLP:
     problem: dict = field(default_factory=dict)
 
 
-def _sample_function(robot: object, formulation: str) -> object:
+def _sample_function(robot: object, formulation: str) -> casadi.Function:
     """CasADi SX function ``g(q, p)`` of one sample's constraints (6 values)."""
     import casadi as ca
 
@@ -193,7 +199,7 @@ def build_seam_nlp(
         "g": ca.vertcat(ca.vec(G), ca.vec(D)),
     }
     hess = _lagrangian_hessian(g1, nlp, X, P, inv_ds, w)
-    opts = {
+    opts: dict[str, bool | int | float | str | ca.Function] = {
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -208,8 +214,13 @@ def build_seam_nlp(
 
 
 def _lagrangian_hessian(
-    g1: object, nlp: dict, X: object, P: object, inv_ds: object, w: object
-) -> object:
+    g1: casadi.Function,
+    nlp: dict,
+    X: casadi.MX,
+    P: casadi.MX,
+    inv_ds: casadi.MX,
+    w: casadi.MX,
+) -> casadi.Function:
     """The upper triangle of the Hessian of the Lagrangian, assembled from its known structure.
 
     ``L = lam_f f + lam_g . g``: the increment constraints are linear and the objective is
@@ -222,14 +233,14 @@ def _lagrangian_hessian(
     import casadi as ca
     import numpy as np
 
-    N = X.shape[1]  # type: ignore[attr-defined]
-    n_p = P.shape[0]  # type: ignore[attr-defined]
+    N = X.shape[1]
+    n_p = P.shape[0]
     q = ca.SX.sym("q", 6)
     p = ca.SX.sym("p", n_p)
     lam = ca.SX.sym("lam", 6)
     diag = ca.SX.sym("diag")
     band = ca.SX.sym("band")
-    H = ca.hessian(ca.dot(lam, g1(q, p)), q)[0]  # type: ignore[operator]
+    H = ca.hessian(ca.dot(lam, g1(q, p)), q)[0]
     # per column j of a sample's block: the band entry above the block, then rows 0..j
     entries = []
     for j in range(6):
@@ -362,7 +373,7 @@ def solve_seam_nlp(
     from .rotations import rotation_angle
     from .task import OptimizeOptions
 
-    opt = options if options is not None else OptimizeOptions()
+    opt = cast("OptimizeOptions", options) if options is not None else OptimizeOptions()
     robot = problem.robot
     N = problem.n_samples
     if len(samples) != N:
@@ -398,12 +409,11 @@ def solve_seam_nlp(
     lbx = np.tile(lim.position_lower, N)
     ubx = np.tile(lim.position_upper, N)
     start = seed if x0 is None else np.asarray(x0, dtype=float)
+    solver = cast("casadi.Function", problem.solver)
     t0 = time.perf_counter()
-    sol = problem.solver(  # type: ignore[attr-defined]
-        x0=start.ravel(), p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg
-    )
+    sol = solver(x0=start.ravel(), p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     solve_time = time.perf_counter() - t0
-    stats = problem.solver.stats()  # type: ignore[attr-defined]
+    stats = solver.stats()
     ipopt_status = str(stats.get("return_status", "unknown"))
     q = np.array(sol["x"]).reshape(N, 6)
     # ---- verification with Pinocchio's FK, independent of the symbolic model

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def _no_usable_branch(report: BranchReport, samples: SeamSamples) -> Exception:
     lines = [f"  {s.branch}: {s.reason} — {s.detail}" for s in report.seeds]
     unreachable = [s.first_failure for s in report.seeds if s.reason == "unreachable"]
     if unreachable:  # reach depends on the position only: no branch gets past that sample
-        k = min(unreachable)  # type: ignore[type-var]
+        k = min(cast("list[int]", unreachable))  # an unreachable seed names its sample
         w = samples.nearest_waypoint(k)
         wp = samples.p[samples.waypoint_sample[w]]
         seg = int(samples.segment[k])

@@ -187,8 +187,8 @@ class Robot:
         limits: JointLimits | None = None,
         links: Sequence[LinkInertia] | None = None,
         T_6_tcp: np.ndarray | None = None,
-        home: Sequence[float] | None = None,
-        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+        home: Sequence[float] | np.ndarray | None = None,
+        gravity: Sequence[float] | np.ndarray = (0.0, 0.0, -9.81),
         joint_names: Sequence[str] | None = None,
         source: str | Path | None = None,
     ) -> None:

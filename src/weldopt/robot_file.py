@@ -6,6 +6,7 @@ The schema is documented in ``docs/robot-file.md``. Every error is a
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -99,7 +100,7 @@ def _parse(top: Table, path: Path) -> Robot:
                 if isinstance(raw_pos, list)
                 else raw_pos,
                 (2,),
-                lambda m, jt=jt: jt.fail("position", m),
+                functools.partial(jt.fail, "position"),
             )
             lo, hi = pos
             if not lo < hi:

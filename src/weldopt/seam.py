@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -72,6 +72,13 @@ class Arc:
     start: np.ndarray
     via: np.ndarray
     end: np.ndarray
+    # derived in __post_init__: not constructor arguments, not in repr or equality
+    center: np.ndarray = field(init=False, repr=False, compare=False)
+    radius: float = field(init=False, repr=False, compare=False)
+    axis: np.ndarray = field(init=False, repr=False, compare=False)
+    angle: float = field(init=False, repr=False, compare=False)
+    _e1: np.ndarray = field(init=False, repr=False, compare=False)
+    _e2: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         a = _vec3(self.start, "arc start")
@@ -111,23 +118,23 @@ class Arc:
     @property
     def length(self) -> float:
         """Arc length [m]."""
-        return self.radius * self.angle  # type: ignore[attr-defined]
+        return self.radius * self.angle
 
     def point(self, u: np.ndarray) -> np.ndarray:
         """Points at fractions ``u`` ``(K,)`` of the arc length, ``(K, 3)``; exact at the ends."""
         u = np.asarray(u, dtype=float)
-        th = u * self.angle  # type: ignore[attr-defined]
+        th = u * self.angle
         p = self.center + self.radius * (
             np.cos(th)[:, None] * self._e1 + np.sin(th)[:, None] * self._e2
-        )  # type: ignore[attr-defined]
+        )
         p[u == 0.0] = self.start
         p[u == 1.0] = self.end
         return p
 
     def tangent(self, u: np.ndarray) -> np.ndarray:
         """Unit tangents at fractions ``u``, ``(K, 3)``."""
-        th = np.asarray(u, dtype=float) * self.angle  # type: ignore[attr-defined]
-        return -np.sin(th)[:, None] * self._e1 + np.cos(th)[:, None] * self._e2  # type: ignore[attr-defined]
+        th = np.asarray(u, dtype=float) * self.angle
+        return -np.sin(th)[:, None] * self._e1 + np.cos(th)[:, None] * self._e2
 
 
 Segment = Line | Arc
@@ -154,7 +161,7 @@ class Seam:
                 )
 
     @classmethod
-    def polyline(cls, points: Sequence[Sequence[float]]) -> Seam:
+    def polyline(cls, points: Sequence[Sequence[float]] | np.ndarray) -> Seam:
         """A seam of straight lines through ``points`` ``(M, 3)`` [m], ``M >= 2``."""
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2:

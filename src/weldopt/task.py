@@ -266,6 +266,7 @@ def load_task(path: str | Path | None = None) -> Task:
     top.string("name", default="")
     top.string("description", default="")
     seam_t = top.sub("seam")
+    assert seam_t is not None  # required: sub() without a default raises when it is missing
     seam = _seam(seam_t)
     R = seam_t.array("orientation", (3, 3))
     try:
@@ -357,7 +358,7 @@ def _motion(t: Table | None) -> PlaneMotion:
         return PlaneMotion()
     kind = t.string("type", choices=MOTION_KINDS)
     if kind == "constant":
-        params = {"value": t.number("value")}
+        params: dict[str, float | np.ndarray] = {"value": t.number("value")}
     elif kind == "ramp":
         params = {k: t.number(k) for k in ("start", "end", "t0", "t1")}
         if not params["t1"] > params["t0"]:
