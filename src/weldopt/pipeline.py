@@ -122,7 +122,6 @@ def run_plan(
     Returns:
         The outcome.
     """
-    from .errors import LimitViolation
     from .timing import time_parametrize
     from .verify import verify_trajectory
 
@@ -145,16 +144,9 @@ def run_plan(
             workpiece=task.workpiece,
             steady=timed.cruise_windows,
         )
-        if not ver.ok:
-            worst = ver.violations[0]
-            raise LimitViolation(
-                f"the timed trajectory fails its verification: {worst}",
-                quantity=getattr(worst, "quantity", "limit"),
-                joint=getattr(worst, "joint", -1),
-                ratio=getattr(worst, "ratio", float("nan")),
-            )
+        ver.raise_for_violations()  # LimitViolation naming the worst one
         report = plan_report(task, seam)
-        report["timing"] = timed.report() if hasattr(timed, "report") else {}
+        report["timing"] = timed.report()
         report["verification"] = ver.as_dict()
         stage("writing files")
         tmp = Path(tempfile.mkdtemp(prefix=".plan-", dir=out))

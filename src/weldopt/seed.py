@@ -16,6 +16,7 @@ import numpy as np
 
 from .errors import InputError
 from .robot import Robot
+from .rotations import wrap_angle
 from .seam import SeamSamples
 
 __all__ = ["BranchSeed", "BranchReport", "seed_branches", "MAX_JUMP", "SINGULAR_SIN_Q5"]
@@ -24,8 +25,6 @@ MAX_JUMP = 0.2
 """Largest joint change between neighbouring samples of a continuous branch [rad]. With the
 step at most a few mm, a regular path moves each joint by milliradians per sample; a larger
 jump is a flip of the branch through a singularity or a 2 pi wrap."""
-
-_TWO_PI = 2.0 * np.pi
 
 SINGULAR_SIN_Q5 = 1e-3
 """A sample with ``|sin q5|`` below this is reported as near the wrist singularity."""
@@ -139,7 +138,7 @@ def _follow(
         if k == 0:  # the in-range representative nearest the start configuration
             qk = nearest_representative(qb[k], prev, lim)
         else:  # continuity first: the representative nearest the previous sample
-            qk = qb[k] - _TWO_PI * np.round((qb[k] - prev) / _TWO_PI)
+            qk = prev + wrap_angle(qb[k] - prev)
         outside = (qk < lim.position_lower - 1e-9) | (qk > lim.position_upper + 1e-9)
         if outside.any():
             j = int(np.flatnonzero(outside)[0])
