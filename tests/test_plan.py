@@ -191,8 +191,11 @@ def test_branch_report_explains_every_unusable_branch():
                 assert f"q{s.joint + 1}" in s.detail
 
 
-@pytest.mark.parametrize("formulation", ["euler_zyx", "rotation_matrix", "tool_axis"])
-def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, robot):
+@pytest.mark.parametrize(
+    ("formulation", "slots"),
+    [("euler_zyx", 0), ("rotation_matrix", 0), ("tool_axis", 0), ("tool_axis", 2)],
+)
+def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, slots, robot):
     import casadi as ca
 
     from weldopt.planning.seam_nlp import _params
@@ -200,7 +203,7 @@ def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, ro
     task = load_task(EXAMPLES / "seam_arc.toml")  # lines and an arc: varying spacing
     smp = task.samples()
     N = len(smp)
-    prob = build_seam_nlp(task.robot, N, formulation)
+    prob = build_seam_nlp(task.robot, N, formulation, clearance_slots=slots)
     x, p, f, g = (prob.problem[k] for k in ("x", "p", "f", "g"))
     lam_f, lam_g = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
     reference = ca.Function(
@@ -209,11 +212,13 @@ def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, ro
     rng = np.random.default_rng(3)
     seed = seam_plan_of(task).path.q
     P = _params(prob, smp, task.workpiece.normal)
+    rows = rng.standard_normal(6 * N * slots)  # clearance rows: linear, no curvature
     pv = np.concatenate(
-        [P.ravel(order="F"), seed.T.ravel(order="F"), 1 / np.diff(smp.s), [0.8, 0.05]]
+        [P.ravel(order="F"), seed.T.ravel(order="F"), 1 / np.diff(smp.s), [0.8, 0.05], rows]
     )
     for _ in range(3):
-        xv = (seed + 0.05 * rng.standard_normal(seed.shape)).ravel()
+        q = (seed + 0.05 * rng.standard_normal(seed.shape)).ravel()
+        xv = np.concatenate([q, rng.uniform(0.0, 0.01, N * slots)])  # the slacks after q
         lf, lg = rng.uniform(0.1, 2), rng.standard_normal(g.numel())
         A = prob.hessian(xv, pv, lf, lg).full()
         B = reference(xv, pv, lf, lg).full()

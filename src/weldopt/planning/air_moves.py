@@ -4,7 +4,8 @@
 (:func:`weldopt.planning.time_law.joint_move`), sampled on the grid and proven collision-free
 (:func:`weldopt.planning.collision.check_motion`). When it is not, a joint path is planned with
 OMPL (RRTConnect in the 6-D joint box, validity by coal distances at least the margin plus
-:data:`DETOUR_INFLATION`, seeded with :data:`SEED` so that a plan is reproducible), simplified and
+:data:`DETOUR_INFLATION` — or less, down to the margin, when the move's start or end is itself
+closer than that —, seeded with :data:`SEED` so that a plan is reproducible), simplified and
 shortcut, densified to straight joint-space pieces of at most :data:`DENSIFY_STEPS`, fitted by the
 project's spline (:class:`~weldopt.planning.joint_path.JointPath`, parameter: the joint-space arc
 length [rad]) and timed rest to rest by the jerk-limited path time law
@@ -181,7 +182,10 @@ def _ompl_path(
         bounds.setHigh(i, float(hi[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    clear = model.margin + DETOUR_INFLATION
+    # the inflation is asked for away from the ends; an end that is itself closer (a tilted torch
+    # at its stand-off) only needs the margin, or OMPL could never leave it
+    ends = float(model.distances(np.array([a, b], dtype=float)).min())
+    clear = max(model.margin, min(model.margin + DETOUR_INFLATION, ends))
 
     def valid(state: object) -> bool:
         q = np.array([state[i] for i in range(6)])  # type: ignore[index]

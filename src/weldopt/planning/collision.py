@@ -57,6 +57,10 @@ JOINT_LENGTH = 0.14
 WRIST_SCALE = 0.7
 BASE_RADIUS = 0.1
 BASE_HEIGHT = 0.35
+GJK_TOLERANCE = 1e-10
+"""coal's GJK tolerance [m] for every pair: distances good to about this (the default, 1e-6 m,
+moves a distance by up to a micrometre, enough to spoil a finite-difference gradient check); no
+slower here (2,000 configurations × 34 pairs: 0.34 s either way)."""
 TORCH_LENGTH = 0.14
 """Shortest torch [m]: a tool reaching less than this in front of the flange gets a torch this
 long behind the TCP (as the viewer draws it)."""
@@ -119,6 +123,56 @@ class CollisionModel:
             pin.computeDistances(model, data, gm, gd, q[k])
             out[k] = [r.min_distance for r in results]
         return out
+
+    def distance_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances of every checked pair and their gradients in the joints.
+
+        From coal's witness points ``w1``, ``w2`` (world, here frame 0) and the unit vector
+        ``n`` from ``w1`` to ``w2`` (coal's normal when the shapes touch or overlap): moving a
+        witness point by ``δ`` changes the distance by ``-n·δ`` on shape 1 and ``+n·δ`` on
+        shape 2, and a point ``w`` fixed to joint ``i`` moves by ``J_v dq + (J_ω dq) × (w - o_i)``
+        (the joint Jacobian in the world-aligned frame at the joint origin ``o_i``). The
+        gradient is exact where the witness points are unique (a smooth part of both
+        surfaces); the test checks it against finite differences of coal's distances.
+
+        Args:
+            q: ``(K, 6)`` joint positions [rad].
+
+        Returns:
+            ``(d, G)``: ``(K, P)`` distances [m] and ``(K, P, 6)`` gradients ``∂d/∂q`` [m/rad].
+        """
+        import pinocchio as pin
+
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        model, data, gm, gd = self.robot.model, self.data, self.geom_model, self.geom_data
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        objects = gm.geometryObjects
+        ends = [
+            (int(objects[cp.first].parentJoint), int(objects[cp.second].parentJoint))
+            for cp in gm.collisionPairs
+        ]
+        d = np.empty((len(q), len(ends)))
+        G = np.zeros((len(q), len(ends), model.nv))
+        for k in range(len(q)):
+            pin.computeDistances(model, data, gm, gd, q[k])
+            pin.computeJointJacobians(model, data, q[k])
+            jac: dict[int, np.ndarray] = {}
+            for p, (r, (j1, j2)) in enumerate(zip(gd.distanceResults, ends, strict=True)):
+                d[k, p] = r.min_distance
+                w1 = np.asarray(r.getNearestPoint1())
+                w2 = np.asarray(r.getNearestPoint2())
+                gap = w2 - w1
+                norm = float(np.linalg.norm(gap))
+                n = gap / norm if norm > 1e-9 and r.min_distance > 0.0 else np.asarray(r.normal)
+                for j, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
+                    if j == 0:  # the universe: a body, or the base
+                        continue
+                    if j not in jac:
+                        jac[j] = pin.getJointJacobian(model, data, j, frame)
+                    J = jac[j]
+                    lever = w - data.oMi[j].translation
+                    G[k, p] += sign * (n @ J[:3] + np.cross(lever, n) @ J[3:])
+        return d, G
 
     def pair_name(self, p: int) -> tuple[str, str]:
         """``(robot part, body)`` of pair ``p``."""
@@ -289,6 +343,8 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
         for j in range(1, p.joint + 1):  # joint j (1-based) moves parts on joints >= j
             levers[k, j - 1] = float(link_len[j : p.joint].sum()) + p.reach()
     gd = pin.GeometryData(gm)
+    for request in gd.distanceRequests:  # coal's default (1e-6 m) is coarser than the FD checks
+        request.gjk_tolerance = GJK_TOLERANCE
     return CollisionModel(
         robot=robot,
         margin=float(cell.margin),

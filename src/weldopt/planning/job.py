@@ -22,6 +22,7 @@ from weldopt.core.trajectory import Trajectory
 from weldopt.errors import WeldoptError
 from weldopt.planning.air_moves import AirMove, air_move
 from weldopt.planning.collision import CollisionFound, build_collision_model, check_motion
+from weldopt.planning.seam_clearance import SeamClearance
 from weldopt.planning.sequence import best_order
 from weldopt.planning.time_law import joint_move
 from weldopt.planning.travel_speed import with_margin
@@ -167,11 +168,25 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ig
             workpiece=workpiece,
             seam=seam,
             home=timing.home,
+            clearance=SeamClearance(model, float(timing.standoff)),
         )
-        check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
+        try:
+            check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
+        except CollisionFound as exc:
+            rounds = plan.path.extras.get("clearance_rounds")
+            if rounds is not None:  # tool_axis: say what freedom was tried
+                exc.args = (
+                    f"{exc.args[0]}; the free roll and the work/travel angle windows "
+                    f"(±{optimize.work_angle_window_deg:g}°, ±{optimize.travel_angle_window_deg:g}°) "
+                    f"could not keep the margin ({rounds} constrained re-solves): widen "
+                    "optimize.work_angle_window_deg / travel_angle_window_deg or move the body",
+                    *exc.args[1:],
+                )
+            raise
         timed = time_parametrize(
             robot, plan.path, plan.travel, timing, workpiece, seam=seam, frame="tcp", step=js.step
         )
+
         ver = verify_trajectory(
             robot,
             timed.trajectory,
@@ -191,7 +206,20 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ig
         if segs[-1].kind == "joint_move"
         else len(timed.trajectory) - 1
     )
-    return _Piece(js.name, rev, plan, timed, slice(k0, k1 + 1), ver)
+    rows = slice(k0, k1 + 1)  # without the single-seam plan's joint moves from and to home
+    tr = timed.trajectory
+    try:  # the approach and retract too, before any air move is planned to them
+        check_motion(
+            model,
+            tr.q[rows],
+            tr.qd[rows],
+            dt,
+            what=label,
+            describe=lambda k: f"its {tr.phase[k0 + k]} (sample {k0 + k} of its plan)",
+        )
+    except WeldoptError as exc:
+        raise _named(exc, label) from None
+    return _Piece(js.name, rev, plan, timed, rows, ver)
 
 
 def plan_job(

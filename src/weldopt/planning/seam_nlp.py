@@ -11,11 +11,13 @@ from weldopt._interrupts import interrupts_kept
 from weldopt.ceilings import MAX_SOLVER_ITERATIONS
 from weldopt.core.seam import SeamSamples
 from weldopt.core.tolerances import LIMIT_SLACK
+from weldopt.planning.seam_hessian import lagrangian_hessian
 
 if TYPE_CHECKING:
     import casadi
 
 __all__ = [
+    "Linearization",
     "PathResult",
     "SeamNLP",
     "build_seam_nlp",
@@ -25,6 +27,7 @@ __all__ = [
     "EULER_SWITCH_COS",
     "FACING_MIN",
     "MIN_TOL",
+    "SLACK_WEIGHT",
     "ORIENTATION_MODES",
     "OptimizeOptions",
 ]
@@ -87,6 +90,10 @@ FACING_MIN = 0.1
 """``tool_axis`` mode: the torch axis must keep ``-a . n >= FACING_MIN`` (facing the plate)."""
 
 
+SLACK_WEIGHT = 1e4
+"""Penalty per metre of clearance slack (objective units): far above the path objective's
+multipliers, so the slacks are zero whenever the clearance rows can be met."""
+
 MIN_TOL = 1e-14
 """Smallest IPOPT tolerance :func:`build_seam_nlp` accepts (the constraints are positions of
 order 1 m and angles of order 1 rad, computed in double precision)."""
@@ -108,6 +115,8 @@ class SeamNLP:
         hessian: The Hessian of the Lagrangian given to IPOPT (upper triangle),
             ``(x, p, lam_f, lam_g) -> H``.
         problem: The NLP's expressions ``{"x", "p", "f", "g"}`` (CasADi MX).
+        clearance_slots: ``C``: linear clearance constraints per sample
+            (:class:`Linearization`), inactive unless a solve passes them.
     """
 
     robot: object
@@ -117,6 +126,21 @@ class SeamNLP:
     build_time_s: float
     hessian: object = None
     problem: dict = field(default_factory=dict)
+    clearance_slots: int = 0
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """Linear clearance constraints for one solve: ``rows[j, k] . q_k >= lower[j, k]``.
+
+    Attributes:
+        rows: ``(C, N, 6)`` the gradients of the distances linearised in slot ``j`` at sample
+            ``k`` [m/rad] (zero for an unused slot).
+        lower: ``(C, N)`` the bounds [m] (``-inf`` for an unused slot).
+    """
+
+    rows: np.ndarray
+    lower: np.ndarray
 
 
 def _sample_function(robot: object, formulation: str) -> casadi.Function:
@@ -162,13 +186,19 @@ def build_seam_nlp(
     *,
     tol: float = 1e-10,
     max_iter: int = 200,
+    clearance_slots: int = 0,
 ) -> SeamNLP:
     """Build the seam NLP: one sample function mapped over ``N`` samples.
 
     Variables ``Q (6, N)``; parameters: the per-sample targets, the seed ``(6, N)``, the inverse
-    sample spacings ``(N - 1,)`` and the two objective weights. Constraints: 6 per sample
-    (position, then orientation), then the ``6 (N - 1)`` joint increments. Objective:
-    ``w_smooth * mean ||dq/ds||^2 + w_seed * mean ||q - q_seed||^2``.
+    sample spacings ``(N - 1,)``, the two objective weights and the clearance rows ``(6, C N)``.
+    Constraints: 6 per sample (position, then orientation), then the ``6 (N - 1)`` joint
+    increments, then ``C`` elastic linear rows per sample ``c_jk . q_k + σ_jk`` (slot-major),
+    whose bounds the solve sets (free when unused), with slacks ``σ >= 0`` after ``Q`` in the
+    variables. Objective: ``w_smooth * mean ||dq/ds||^2 + w_seed * mean ||q - q_seed||^2``,
+    plus :data:`SLACK_WEIGHT` ``* sum σ`` (an exact penalty: a clearance row that cannot be met
+    within a trust region is violated as little as possible instead of making the NLP
+    infeasible, as in TrajOpt). Linear rows and slacks add nothing to the Hessian.
 
     Args:
         robot: The robot (MDH rows and ``T_6_tcp``).
@@ -176,6 +206,8 @@ def build_seam_nlp(
         formulation: One of :data:`FORMULATIONS`.
         tol: IPOPT's convergence tolerance, from :data:`MIN_TOL`.
         max_iter: IPOPT's iteration limit, an integer in ``1 ..`` :data:`weldopt.ceilings.MAX_SOLVER_ITERATIONS`.
+        clearance_slots: Linear clearance constraints per sample ``C >= 0``
+            (:mod:`weldopt.planning.seam_clearance` fills them).
 
     Returns:
         The built problem (see :func:`solve_seam_nlp`).
@@ -203,6 +235,14 @@ def build_seam_nlp(
             f"optimize.max_iter must be an integer from 1 to {MAX_SOLVER_ITERATIONS:,} (IPOPT's "
             f"iteration limit), got {max_iter!r}"
         )
+    if (
+        isinstance(clearance_slots, bool)
+        or not isinstance(clearance_slots, (int, np.integer))
+        or not 0 <= clearance_slots <= 16
+    ):
+        raise InputError(
+            f"clearance_slots must be an integer from 0 to 16, got {clearance_slots!r}"
+        )
     if not (isinstance(tol, (int, float, np.floating)) and np.isfinite(tol) and tol > 0.0):
         raise InputError(f"optimize.tol must be a positive finite number, got {tol!r}")
     if tol < MIN_TOL:
@@ -221,13 +261,22 @@ def build_seam_nlp(
     G = g1.map(N)(X, P)
     D = X[:, 1:] - X[:, :-1]
     f = w[0] * ca.sumsqr(D * ca.repmat(inv_ds, 6, 1)) / (N - 1) + w[1] * ca.sumsqr(X - S) / N
+    slots = int(clearance_slots)
+    Cs = ca.MX.sym("clearance", 6, N * slots)
+    slack = ca.MX.sym("slack", N * slots)  # elastic clearance rows: c . q + slack >= lower
+    rows = [
+        ca.vec(ca.sum1(Cs[:, j * N : (j + 1) * N] * X)) + slack[j * N : (j + 1) * N]
+        for j in range(slots)
+    ]
+    if slots:
+        f = f + SLACK_WEIGHT * ca.sum1(slack)
     nlp = {
-        "x": ca.vec(X),
-        "p": ca.vertcat(ca.vec(P), ca.vec(S), ca.vec(inv_ds), w),
+        "x": ca.vertcat(ca.vec(X), slack),
+        "p": ca.vertcat(ca.vec(P), ca.vec(S), ca.vec(inv_ds), w, ca.vec(Cs)),
         "f": f,
-        "g": ca.vertcat(ca.vec(G), ca.vec(D)),
+        "g": ca.vertcat(ca.vec(G), ca.vec(D), *rows),
     }
-    hess = _lagrangian_hessian(g1, nlp, X, P, inv_ds, w)
+    hess = lagrangian_hessian(g1, nlp, X, P, inv_ds, w)
     opts: dict[str, bool | int | float | str | ca.Function] = {
         "print_time": False,
         "ipopt.print_level": 0,
@@ -239,74 +288,7 @@ def build_seam_nlp(
         "hess_lag": hess,
     }
     solver = ca.nlpsol("seam", "ipopt", nlp, opts)
-    return SeamNLP(robot, N, formulation, solver, time.perf_counter() - t0, hess, nlp)
-
-
-def _lagrangian_hessian(
-    g1: casadi.Function,
-    nlp: dict,
-    X: casadi.MX,
-    P: casadi.MX,
-    inv_ds: casadi.MX,
-    w: casadi.MX,
-) -> casadi.Function:
-    """The upper triangle of the Hessian of the Lagrangian, assembled from its known structure.
-
-    ``L = lam_f f + lam_g . g``: the increment constraints are linear and the objective is
-    quadratic, so the Hessian is block-tridiagonal: a dense 6x6 block per sample (the Hessian of
-    ``lam_k . g_sample(q_k)``, from one mapped SX function, plus the objective's diagonal) and an
-    identity band between neighbouring samples (the smoothness term). Built this way it costs a
-    few microseconds per sample; CasADi's own second derivatives of the mapped MX graph cost
-    about 20 (it is checked against them in the tests).
-    """
-    import casadi as ca
-    import numpy as np
-
-    N = X.shape[1]
-    n_p = P.shape[0]
-    q = ca.SX.sym("q", 6)
-    p = ca.SX.sym("p", n_p)
-    lam = ca.SX.sym("lam", 6)
-    diag = ca.SX.sym("diag")
-    band = ca.SX.sym("band")
-    H = ca.hessian(ca.dot(lam, g1(q, p)), q)[0]
-    # per column j of a sample's block: the band entry above the block, then rows 0..j
-    entries = []
-    for j in range(6):
-        entries.append(band)
-        entries.extend(H[i, j] + (diag if i == j else 0) for i in range(j + 1))
-    h1 = ca.Function("h_sample", [q, p, lam, diag, band], [ca.vertcat(*entries)])
-    n_g = nlp["g"].numel()
-    lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", n_g)
-    c = 2 * w[0] * inv_ds**2 / (N - 1)  # smoothness weight of each interval
-    z = ca.MX.zeros(1, 1)
-    diag_row = 2 * w[1] / N + ca.horzcat(z, c) + ca.horzcat(c, z)
-    band_row = -ca.horzcat(z, c)
-    nz = ca.vec(
-        h1.map(N)(X, P, ca.reshape(lam_g[: 6 * N], 6, N), lam_f * diag_row, lam_f * band_row)
-    )
-    # sample 0 has no band above it: drop those 6 entries; the rest is in column-major order
-    per = 27
-    first_band = np.cumsum([0] + [2 + j for j in range(5)])  # positions of the band entries
-    keep = np.setdiff1d(np.arange(per * N), first_band)
-    rows, cols = [], []
-    for j in range(6):
-        rows.append(np.r_[-6 + j, np.arange(j + 1)])
-        cols.append(np.full(j + 2, j))
-    r1, c1 = np.concatenate(rows), np.concatenate(cols)
-    R = (r1[None, :] + 6 * np.arange(N)[:, None]).ravel()
-    C = (c1[None, :] + 6 * np.arange(N)[:, None]).ravel()
-    ok = R >= 0
-    sp = ca.Sparsity.triplet(6 * N, 6 * N, R[ok].tolist(), C[ok].tolist())
-    hess = ca.MX(sp, nz[keep.tolist()])
-    return ca.Function(
-        "nlp_hess_l",
-        [nlp["x"], nlp["p"], lam_f, lam_g],
-        [hess],
-        ["x", "p", "lam_f", "lam_g"],
-        ["hess"],
-    )
+    return SeamNLP(robot, N, formulation, solver, time.perf_counter() - t0, hess, nlp, slots)
 
 
 def _seam_frame(
@@ -379,6 +361,8 @@ def solve_seam_nlp(
     options: object = None,
     branch: str = "",
     x0: np.ndarray | None = None,
+    clearance: Linearization | None = None,
+    trust: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> PathResult:
     """Solve the seam NLP from a seed and verify the result with the true FK.
 
@@ -391,6 +375,10 @@ def solve_seam_nlp(
         options: :class:`weldopt.planning.seam_nlp.OptimizeOptions` (weights, windows, tolerances).
         branch: Label of the seed's branch (reported).
         x0: ``(N, 6)`` initial guess (default: the seed; a cold start passes e.g. home repeated).
+        clearance: Linear clearance constraints for the problem's ``clearance_slots`` (default:
+            none active).
+        trust: ``(lower, upper)``, each ``(N, 6)`` [rad]: a box the joints must stay in as well
+            as their limits (a trust region around a linearisation point).
 
     Returns:
         The verified path; ``status`` is ``"ok"`` only when the true position and orientation
@@ -415,12 +403,23 @@ def solve_seam_nlp(
     lim = robot.limits  # type: ignore[attr-defined]
     ds = np.diff(samples.s)
     P = _params(problem, samples, normal)
+    C = problem.clearance_slots
+    rows = np.zeros((C, N, 6))
+    lower = np.full((C, N), -np.inf)
+    if clearance is not None:
+        if clearance.rows.shape != (C, N, 6) or clearance.lower.shape != (C, N):
+            raise InputError(
+                f"the problem has {C} clearance slots for {N} samples; got rows "
+                f"{clearance.rows.shape} and bounds {clearance.lower.shape}"
+            )
+        rows, lower = clearance.rows, clearance.lower
     pvec = np.concatenate(
         [
             P.ravel(order="F"),
             seed.T.ravel(order="F"),
             1.0 / ds,
             [opt.smoothness_weight, opt.seed_weight],
+            rows.ravel(),  # column j N + k of the (6, C N) parameter: slot j, sample k
         ]
     )
     # per-sample constraint bounds
@@ -432,19 +431,34 @@ def solve_seam_nlp(
         lo_s[4], hi_s[4] = -Tr, Tr
         lo_s[5], hi_s[5] = FACING_MIN, np.inf
     dq_max = np.outer(lim.velocity, ds / speed)  # (6, N-1)
-    lbg = np.concatenate([lo_s.ravel(order="F"), (-dq_max).ravel(order="F")])
-    ubg = np.concatenate([hi_s.ravel(order="F"), dq_max.ravel(order="F")])
+    lbg = np.concatenate([lo_s.ravel(order="F"), (-dq_max).ravel(order="F"), lower.ravel()])
+    ubg = np.concatenate([hi_s.ravel(order="F"), dq_max.ravel(order="F"), np.full(C * N, np.inf)])
     lbx = np.tile(lim.position_lower, N)
     ubx = np.tile(lim.position_upper, N)
+    if trust is not None:
+        lbx = np.maximum(lbx, np.asarray(trust[0], dtype=float).ravel())
+        ubx = np.minimum(ubx, np.asarray(trust[1], dtype=float).ravel())
     start = seed if x0 is None else np.asarray(x0, dtype=float)
+    # the slacks start where they meet their rows (zero for a free row)
+    slack0 = np.maximum(lower - np.einsum("jkc,kc->jk", rows, start), 0.0)
+    slack0[~np.isfinite(slack0)] = 0.0
+    lbx = np.concatenate([lbx, np.zeros(C * N)])
+    ubx = np.concatenate([ubx, np.full(C * N, np.inf)])
     solver = cast("casadi.Function", problem.solver)
     t0 = time.perf_counter()
     with interrupts_kept():  # IPOPT turns Ctrl-C into a failed solve; keep it an interrupt
-        sol = solver(x0=start.ravel(), p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        sol = solver(
+            x0=np.concatenate([start.ravel(), slack0.ravel()]),
+            p=pvec,
+            lbx=lbx,
+            ubx=ubx,
+            lbg=lbg,
+            ubg=ubg,
+        )
     solve_time = time.perf_counter() - t0
     stats = solver.stats()
     ipopt_status = str(stats.get("return_status", "unknown"))
-    q = np.array(sol["x"]).reshape(N, 6)
+    q = np.array(sol["x"])[: 6 * N].reshape(N, 6)
     # ---- verification with Pinocchio's FK, independent of the symbolic model
     T = robot.fk(q, "tcp")  # type: ignore[attr-defined]
     pos_err = np.linalg.norm(T[:, :3, 3] - samples.p, axis=1)

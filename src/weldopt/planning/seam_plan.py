@@ -14,6 +14,7 @@ from weldopt.core.seam import SeamSamples
 from weldopt.errors import Infeasible, InputError, SolverFailed, Unreachable
 from weldopt.kinematics.ik_closed_form import BRANCHES
 from weldopt.planning.branches import BranchReport, seed_branches
+from weldopt.planning.seam_clearance import CLEARANCE_SLOTS, SeamClearance, keep_clearance
 from weldopt.planning.seam_nlp import (
     EULER_SWITCH_COS,
     OptimizeOptions,
@@ -188,6 +189,7 @@ def plan_seam(
     branch: str | None = None,
     all_branches: bool = False,
     problem: SeamNLP | None = None,
+    clearance: SeamClearance | None = None,
 ) -> SeamPlan:
     """Plan the joint path along a seam.
 
@@ -212,6 +214,11 @@ def plan_seam(
         branch: A branch label to force.
         all_branches: Solve every usable branch and keep the best.
         problem: A built NLP to reuse (same robot, sample count and formulation).
+        clearance: The cell's collision model and the lines' stand-off: in ``tool_axis`` mode
+            the path (and its approach and retract) then keeps the margin from every body by
+            its free roll and angle windows
+            (:func:`weldopt.planning.seam_clearance.keep_clearance`); either way the caller
+            proves the result with coal.
 
     Returns:
         The plan.
@@ -251,22 +258,47 @@ def plan_seam(
         for s in chosen:
             check_travel_speed(samples, s.q, speed, robot.limits, seam)
     formulation = choose_formulation(options.orientation, samples)
-    if problem is None or problem.n_samples != len(samples) or problem.formulation != formulation:
+    slots = CLEARANCE_SLOTS if clearance is not None and formulation == "tool_axis" else 0
+    if (
+        problem is None
+        or problem.n_samples != len(samples)
+        or problem.formulation != formulation
+        or problem.clearance_slots != slots
+    ):
         problem = build_seam_nlp(
-            robot, len(samples), formulation, tol=options.tol, max_iter=options.max_iter
+            robot,
+            len(samples),
+            formulation,
+            tol=options.tol,
+            max_iter=options.max_iter,
+            clearance_slots=slots,
         )
-    results = tuple(
-        solve_seam_nlp(
+
+    def solve(seed_q: np.ndarray, label: str) -> PathResult:
+        assert problem is not None
+        r = solve_seam_nlp(
             problem,
             samples,
-            s.q,
+            seed_q,
             speed=speed,
             normal=workpiece.normal,
             options=options,
-            branch=s.branch,
+            branch=label,
         )
-        for s in chosen
-    )
+        if slots and r.ok and clearance is not None:
+            r = keep_clearance(
+                problem,
+                samples,
+                r,
+                seed_q,
+                clearance,
+                speed=speed,
+                normal=workpiece.normal,
+                options=options,
+            )
+        return r
+
+    results = tuple(solve(s.q, s.branch) for s in chosen)
     ok = [r for r in results if r.ok]
     if not ok:
         r = results[0]
