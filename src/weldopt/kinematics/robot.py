@@ -27,6 +27,7 @@ from weldopt.errors import EulerSingularity, InputError, RobotFileError
 from weldopt.kinematics import ik_closed_form, ik_iterative
 from weldopt.kinematics.ik_closed_form import IKBatch, IKSolutions
 from weldopt.kinematics.ik_iterative import IterativeIKResult
+from weldopt.kinematics.link_shapes import LinkShape
 from weldopt.kinematics.mdh import MDHRow, as_rows, fk_mdh, mdh_transform
 
 if TYPE_CHECKING:
@@ -186,6 +187,8 @@ class Robot:
         gravity: Gravity in frame 0 ``(3,)`` [m/s^2].
         joint_names: One name per joint.
         source: The robot file, or ``None``.
+        link_shapes: Collision shapes the robot file or URDF gives, by joint
+            (:class:`~weldopt.kinematics.link_shapes.LinkShape`); empty: generated from the rows.
         model: The Pinocchio model (frames ``"flange"`` and ``"tcp"``).
     """
 
@@ -201,6 +204,7 @@ class Robot:
         gravity: Sequence[float] | np.ndarray = (0.0, 0.0, -9.81),
         joint_names: Sequence[str] | None = None,
         source: str | Path | None = None,
+        link_shapes: Sequence[LinkShape] = (),
     ) -> None:
         try:
             self.rows = as_rows(rows)
@@ -248,6 +252,7 @@ class Robot:
         if len(names) != n or len(set(names)) != n:
             raise RobotFileError(source, "joint.name", "joint names must be unique, one per joint")
         self.joint_names = names
+        self.link_shapes = tuple(link_shapes)
         self.model = self._build_model()
         self._data = self.model.createData()
         import pinocchio
@@ -270,7 +275,8 @@ class Robot:
                 in the order the transform applies them.
             **options: ``name``, ``limits`` (:class:`JointLimits`; default
                 :meth:`JointLimits.default`), ``links`` (six :class:`LinkInertia`), ``T_6_tcp``
-                ``(4, 4)``, ``home`` ``(6,)``, ``gravity`` ``(3,)``, ``joint_names``.
+                ``(4, 4)``, ``home`` ``(6,)``, ``gravity`` ``(3,)``, ``joint_names``,
+                ``link_shapes``.
 
         Returns:
             The robot.
@@ -292,6 +298,7 @@ class Robot:
             gravity=self.gravity,
             joint_names=self.joint_names,
             source=self.source,
+            link_shapes=self.link_shapes,
         )
 
     def _build_model(self) -> pinocchio.Model:

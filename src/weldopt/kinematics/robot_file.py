@@ -15,6 +15,7 @@ from weldopt._schema import Table, angle_value, as_array, read_toml
 from weldopt.ceilings import MAX_COORDINATE
 from weldopt.core.rotations import check_rotation, rotation_from_euler_zyx
 from weldopt.errors import InputError, RobotFileError
+from weldopt.kinematics.link_shapes import LinkShape, capsule_between
 from weldopt.kinematics.mdh import MDHRow
 from weldopt.kinematics.robot import DEFAULT_LIMITS, JointLimits, LinkInertia, Robot
 from weldopt.resources import bundled_robots, robot_path
@@ -86,6 +87,7 @@ def _parse(top: Table, path: Path) -> Robot:
     if len(joints) != 6:
         raise top.fail("joint", f"expected 6 [[joint]] tables, got {len(joints)}")
     rows, names, links = [], [], []
+    shapes: list[LinkShape] = []
     lim: dict[str, list[float]] = {k: [] for k in ("lower", "upper", *DEFAULT_LIMITS)}
     for j, jt in enumerate(joints):
         names.append(jt.string("name", default=f"q{j + 1}"))
@@ -132,6 +134,8 @@ def _parse(top: Table, path: Path) -> Robot:
                 links.append(LinkInertia(mass, com, inertia))
             except RobotFileError as exc:
                 raise lt.fail(exc.field, exc.reason) from None
+        if jt.has("collision"):
+            shapes.extend(_capsules(jt, j + 1))
         jt.finish()
     tool = top.sub("tool", default=None)
     T_6_tcp = read_tool(tool) if tool is not None else None
@@ -163,9 +167,26 @@ def _parse(top: Table, path: Path) -> Robot:
             gravity=gravity,
             joint_names=names,
             source=path,
+            link_shapes=shapes,
         )
     except RobotFileError as exc:
         raise RobotFileError(path, exc.field, exc.reason) from None
+
+
+def _capsules(jt: Table, joint: int) -> list[LinkShape]:
+    """``[[joint]] collision``: the capsules joint ``joint`` carries, in its MDH frame."""
+    tables = jt.tables("collision")
+    if not tables:
+        raise jt.fail("collision", "give at least one capsule {from, to, radius}, or leave it out")
+    out = []
+    for k, ct in enumerate(tables):
+        a = ct.array("from", (3,), max_abs=MAX_COORDINATE)
+        b = ct.array("to", (3,), max_abs=MAX_COORDINATE)
+        radius = ct.number("radius", positive=True, max_abs=MAX_COORDINATE)
+        name = ct.string("name", default=f"joint{joint}" + (f"_{k + 1}" if k else ""))
+        ct.finish()
+        out.append(capsule_between(name, joint, a, b, radius))
+    return out
 
 
 def _angle(table: Table, key: str, value: object) -> float:

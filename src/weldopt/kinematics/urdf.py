@@ -4,7 +4,8 @@ Reading (:func:`read_urdf`, reached through :func:`weldopt.load_robot` for a ``.
 Pinocchio's parser builds the model; the six revolute joints' axes at ``q = 0`` give the MDH
 rows (a fit of the Khalil-Kleinfinger frames: ``z_i`` along joint ``i``'s axis, ``x_i`` along the
 common normal of axes ``i`` and ``i+1``); the flange link's pose in MDH frame 6 goes into the
-tool; position, velocity and effort limits and the link inertias come from the URDF,
+tool; position, velocity and effort limits, the link inertias and the collision elements
+(:mod:`weldopt.kinematics.urdf_collision`) come from the URDF,
 acceleration and jerk limits (and optional overrides) from a companion file ``<arm>.urdf.toml``.
 The robot is accepted only when its FK equals the URDF model's at random configurations
 (:data:`FK_TOL`). Writing is :mod:`weldopt.kinematics.urdf_write`. Schema: ``docs/robot-file.md`` ("URDF").
@@ -24,6 +25,7 @@ from weldopt._schema import Table, angle_value, as_array, read_toml
 from weldopt.ceilings import MAX_COORDINATE, MAX_FILE_BYTES
 from weldopt.errors import RobotFileError
 from weldopt.kinematics.mdh import MDHRow, fk_mdh_frames
+from weldopt.kinematics.urdf_collision import collision_shapes
 from weldopt.kinematics.urdf_write import _unit, companion_path
 
 if TYPE_CHECKING:
@@ -110,6 +112,7 @@ def read_urdf(path: str | Path) -> Robot:
     T_6_tcp[3] = [0.0, 0.0, 0.0, 1.0]
     limits = _limits(model, comp, names, path)
     links = _links(model, data, rows, path)
+    shapes = collision_shapes(model, path, rows)
     from weldopt.kinematics.robot import Robot
 
     try:
@@ -123,6 +126,7 @@ def read_urdf(path: str | Path) -> Robot:
             gravity=comp.get("gravity", (0.0, 0.0, -9.81)),
             joint_names=names,
             source=path,
+            link_shapes=shapes,
         )
     except RobotFileError as exc:
         raise RobotFileError(path, exc.field, exc.reason) from None

@@ -5,7 +5,9 @@ them): ``base`` (the pedestal below frame 0, a cylinder), ``link{i}`` (a capsule
 :data:`LINK_RADIUS` between the origins of frames ``i-1`` and ``i``, on joint ``i-1``; only where
 they are apart), ``joint{i}`` (the housing of joint ``i``, a capsule on ``z_i``) and ``torch``
 (a capsule along the tool axis, from the flange, or from ``TORCH_LENGTH`` behind the TCP for a
-short tool, to ``stickout + radius`` before the TCP).
+short tool, to ``stickout + radius`` before the TCP). A joint for which the robot gives its own
+shapes (:attr:`Robot.link_shapes`: a robot file's ``collision`` capsules or a URDF's
+``<collision>`` elements) carries those instead of the generated ``joint{i}`` and ``link{i+1}``.
 
 **Pairs checked**: every robot part against every body (the plate or workpiece and every
 obstacle); and the torch against the parts carried by joints 0-2 (``base``, ``link1..3``,
@@ -34,7 +36,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from weldopt.errors import Infeasible
+from weldopt.errors import Infeasible, InputError
+from weldopt.kinematics.link_shapes import LinkShape, capsule_between
 from weldopt.kinematics.mdh import mdh_transform
 
 if TYPE_CHECKING:
@@ -68,23 +71,6 @@ long behind the TCP (as the viewer draws it)."""
 
 class CollisionFound(Infeasible):
     """A sample (or the motion between two samples) is closer to a body than the margin."""
-
-
-@dataclass(frozen=True)
-class _Part:
-    name: str
-    joint: int  # pinocchio joint id carrying it (0: the universe)
-    T_joint_part: np.ndarray  # (4, 4) in the joint's frame, axis along local z
-    kind: str  # "capsule" | "cylinder"
-    radius: float
-    length: float
-
-    def reach(self) -> float:
-        """Largest distance of a point of the part from its joint's origin [m]."""
-        c = self.T_joint_part[:3, 3]
-        z = self.T_joint_part[:3, 2]
-        half = self.length / 2.0
-        return float(max(np.linalg.norm(c + half * z), np.linalg.norm(c - half * z))) + self.radius
 
 
 @dataclass
@@ -218,29 +204,34 @@ class Clearance:
     n_pairs: int
 
 
-def _parts(robot: Robot, cell: Cell) -> list[_Part]:
-    parts: list[_Part] = []
-    top = -JOINT_LENGTH / 2.0
-    T = np.eye(4)
-    T[2, 3] = (top - BASE_HEIGHT) / 2.0
-    parts.append(_Part("base", 0, T, "cylinder", BASE_RADIUS, BASE_HEIGHT + top))
+def _parts(robot: Robot, cell: Cell) -> list[LinkShape]:
+    given = {s.joint for s in robot.link_shapes}  # joints whose shapes the robot file gives
+    parts: list[LinkShape] = []
+    if 0 not in given:
+        top = -JOINT_LENGTH / 2.0
+        T = np.eye(4)
+        T[2, 3] = (top - BASE_HEIGHT) / 2.0
+        parts.append(
+            LinkShape("base", 0, "cylinder", T, radius=BASE_RADIUS, length=BASE_HEIGHT + top)
+        )
     for i, row in enumerate(robot.rows, start=1):
         o = mdh_transform(row, 0.0)[:3, 3]
-        if np.linalg.norm(o) > 1e-9:
+        if i - 1 not in given and np.linalg.norm(o) > 1e-9:
+            parts.append(capsule_between(f"link{i}", i - 1, np.zeros(3), o, LINK_RADIUS))
+        if i not in given:
+            scale = 1.0 if i <= 3 else WRIST_SCALE
             parts.append(
-                _Part(
-                    f"link{i}",
-                    i - 1,
-                    _segment(np.zeros(3), o),
+                LinkShape(
+                    f"joint{i}",
+                    i,
                     "capsule",
-                    LINK_RADIUS,
-                    float(np.linalg.norm(o)),
+                    np.eye(4),
+                    radius=JOINT_RADIUS * scale,
+                    length=JOINT_LENGTH * scale,
                 )
             )
-        scale = 1.0 if i <= 3 else WRIST_SCALE
-        parts.append(
-            _Part(f"joint{i}", i, np.eye(4), "capsule", JOINT_RADIUS * scale, JOINT_LENGTH * scale)
-        )
+    parts.extend(robot.link_shapes)
+    parts.sort(key=lambda s: s.joint)  # stable: the generated order within a joint
     T_6_tcp = np.asarray(robot.T_6_tcp)
     p_tip, z = T_6_tcp[:3, 3], T_6_tcp[:3, 2]
     end = p_tip - z * (cell.torch.stickout + cell.torch.radius)
@@ -248,47 +239,36 @@ def _parts(robot: Robot, cell: Cell) -> list[_Part]:
         start = np.zeros(3)
     else:
         start = p_tip - z * TORCH_LENGTH
-    parts.append(
-        _Part(
-            "torch",
-            len(robot.rows),
-            _segment(start, end),
-            "capsule",
-            cell.torch.radius,
-            float(np.linalg.norm(end - start)),
-        )
-    )
+    parts.append(capsule_between("torch", len(robot.rows), start, end, cell.torch.radius))
+    seen: set[str] = set()
+    for p in parts:
+        if p.name in seen:
+            raise InputError(
+                f"robot {robot.name!r}: two collision parts are named {p.name!r} (a robot file's "
+                "collision capsules take the generated names joint<i>, link<i>, base, torch)"
+            )
+        seen.add(p.name)
     return parts
 
 
-def _segment(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    v = b - a
-    n = float(np.linalg.norm(v))
-    z = v / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
-    hint = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(hint, z)
-    x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    T[:3, 3] = (a + b) / 2.0
-    return T
-
-
-def _coal_body(body: Body) -> Any:
+def _coal_shape(shape: LinkShape | Body) -> Any:
+    """The coal geometry of a robot part or a body (their shape fields share names)."""
     import coal
 
-    if body.kind == "box":
-        assert body.size is not None
-        return coal.Box(*map(float, body.size))
-    if body.kind == "cylinder":
-        return coal.Cylinder(float(body.radius), float(body.length))
-    if body.kind == "sphere":
-        return coal.Sphere(float(body.radius))
-    assert body.vertices is not None and body.faces is not None
+    if shape.kind == "capsule":
+        return coal.Capsule(float(shape.radius), float(shape.length))
+    if shape.kind == "box":
+        assert shape.size is not None
+        return coal.Box(*map(float, shape.size))
+    if shape.kind == "cylinder":
+        return coal.Cylinder(float(shape.radius), float(shape.length))
+    if shape.kind == "sphere":
+        return coal.Sphere(float(shape.radius))
+    assert shape.vertices is not None and shape.faces is not None
     bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(body.faces), len(body.vertices))
-    bvh.addVertices(np.asarray(body.vertices, dtype=float))
-    bvh.addTriangles(np.asarray(body.faces, dtype=np.int64))
+    bvh.beginModel(len(shape.faces), len(shape.vertices))
+    bvh.addVertices(np.asarray(shape.vertices, dtype=float))
+    bvh.addTriangles(np.asarray(shape.faces, dtype=np.int64))
     bvh.endModel()
     return bvh
 
@@ -303,27 +283,23 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
     Returns:
         The model; see the module docstring for the parts and the pairs.
     """
-    import coal
     import pinocchio as pin
 
     parts = _parts(robot, cell)
     gm = pin.GeometryModel()
     for p in parts:
-        shape = (
-            coal.Capsule(p.radius, p.length)
-            if p.kind == "capsule"
-            else coal.Cylinder(p.radius, p.length)
-        )
-        T = p.T_joint_part
+        T = p.T_joint_shape
         gm.addGeometryObject(
-            pin.GeometryObject(p.name, p.joint, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), shape)
+            pin.GeometryObject(
+                p.name, p.joint, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), _coal_shape(p)
+            )
         )
     n = len(parts)
     for b in cell.bodies:
         T = b.T_0_body
         gm.addGeometryObject(
             pin.GeometryObject(
-                f"body:{b.name}", 0, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), _coal_body(b)
+                f"body:{b.name}", 0, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), _coal_shape(b)
             )
         )
     pairs = []
@@ -333,7 +309,7 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
             pairs.append((i, j))
     torch = n - 1
     for i, p in enumerate(parts[:-1]):
-        if p.joint <= 2 and p.name not in ("joint3",):
+        if p.joint <= 2:
             gm.addCollisionPair(pin.CollisionPair(i, torch))
             pairs.append((torch, -1 - i))
     # levers L_pj: link lengths from o_j to o_i plus the part's reach from o_i

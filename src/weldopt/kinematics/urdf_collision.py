@@ -1,0 +1,116 @@
+"""A URDF's ``<collision>`` elements as the robot's collision shapes, in the fitted MDH frames.
+
+Pinocchio's parser (``buildGeomFromUrdf``, coal geometry; meshes loaded by assimp) gives each
+element with its parent joint and its placement in that joint's URDF frame. The URDF joint frame
+and MDH frame ``i`` are both fixed to body ``i``, so the shape's pose in frame ``i`` is the same
+at every configuration: ``T_i_shape = inv(T_0_i^MDH(0)) T_0_i^URDF(0) T_joint_shape`` at the
+URDF's zero (where the fit is checked to reproduce the URDF's FK). Capsules, cylinders, boxes and
+spheres keep their primitive; a mesh keeps its triangles (scaled, as the parser reads them).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from weldopt.errors import RobotFileError
+from weldopt.kinematics.link_shapes import LinkShape
+from weldopt.kinematics.mdh import MDHRow, fk_mdh_frames
+
+if TYPE_CHECKING:
+    import pinocchio
+
+__all__ = ["collision_shapes"]
+
+
+def _package_dirs(path: Path) -> list[str]:
+    """Where ``package://`` names are looked for.
+
+    The URDF's folder and the two above it, then ``ROS_PACKAGE_PATH`` (a ROS-Industrial support
+    package keeps ``urdf/`` beside ``meshes/``).
+    """
+    dirs = [path.parent, path.parent.parent, path.parent.parent.parent]
+    dirs += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    return [str(d) for d in dirs if d.is_dir()]
+
+
+def _shape(name: str, joint: int, T: np.ndarray, geometry: Any, path: Path) -> LinkShape:
+    import coal
+
+    if isinstance(geometry, coal.Capsule):
+        return LinkShape(
+            name, joint, "capsule", T, radius=geometry.radius, length=2 * geometry.halfLength
+        )
+    if isinstance(geometry, coal.Cylinder):
+        return LinkShape(
+            name, joint, "cylinder", T, radius=geometry.radius, length=2 * geometry.halfLength
+        )
+    if isinstance(geometry, coal.Box):
+        return LinkShape(name, joint, "box", T, size=2 * np.asarray(geometry.halfSide))
+    if isinstance(geometry, coal.Sphere):
+        return LinkShape(name, joint, "sphere", T, radius=geometry.radius)
+    if isinstance(geometry, coal.BVHModelBase):
+        V = np.array([geometry.vertex(i) for i in range(geometry.num_vertices)], dtype=float)
+        F = np.array(
+            [
+                [t[0], t[1], t[2]]
+                for t in (geometry.tri_indices(i) for i in range(geometry.num_tris))
+            ],
+            dtype=np.int64,
+        )
+        if len(V) < 4 or len(F) < 1:
+            raise RobotFileError(path, "collision", f"{name!r}: the mesh has no triangles")
+        return LinkShape(name, joint, "mesh", T, vertices=V, faces=F.reshape(-1, 3))
+    raise RobotFileError(
+        path,
+        "collision",
+        f"{name!r}: collision geometry {type(geometry).__name__} is not supported "
+        "(capsule, cylinder, box, sphere or mesh)",
+    )
+
+
+def collision_shapes(
+    model: pinocchio.Model, path: Path, rows: tuple[MDHRow, ...]
+) -> list[LinkShape]:
+    """The URDF's collision elements, each posed in the MDH frame of the joint carrying it.
+
+    Args:
+        model: Pinocchio's model of the URDF.
+        path: The URDF file (mesh paths are relative to it, or ``package://``).
+        rows: The fitted MDH rows.
+
+    Returns:
+        One shape per ``<collision>`` element (joint 0: those on the base link); empty when the
+        URDF has none.
+
+    Raises:
+        RobotFileError: An element cannot be read (a mesh file that is missing or not a mesh),
+            naming the file and the element.
+    """
+    import pinocchio as pin
+
+    text = path.read_text(errors="replace")
+    if "<collision" not in text:
+        return []
+    try:
+        gm = pin.buildGeomFromUrdf(
+            model, str(path), pin.GeometryType.COLLISION, package_dirs=_package_dirs(path)
+        )
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise RobotFileError(
+            path, "collision", f"its collision elements cannot be read: {exc}"
+        ) from None
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    frames = [np.eye(4), *fk_mdh_frames(rows, np.zeros(6))]
+    out = []
+    for g in gm.geometryObjects:
+        j = int(g.parentJoint)
+        T_0_shape = data.oMi[j].homogeneous @ g.placement.homogeneous
+        T = np.linalg.inv(frames[j]) @ T_0_shape
+        T[3] = [0.0, 0.0, 0.0, 1.0]
+        out.append(_shape(str(g.name), j, T, g.geometry, path))
+    return out
