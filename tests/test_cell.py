@@ -205,3 +205,58 @@ def test_single_seam_task_is_not_a_job() -> None:
     task = load_task(example_path())
     assert task.job is None
     assert "collision" not in plan_task(task).report
+
+
+def test_the_job_with_its_ompl_detours_is_reproducible_across_processes(
+    job_folder: Path, tmp_path: Path
+) -> None:
+    import subprocess
+    import sys
+
+    rep = json.loads((job_folder / "report.json").read_text())
+    assert any(m["method"] == "ompl" for m in rep["job"]["air_moves"])
+    out = tmp_path / "again"
+    subprocess.run(
+        [sys.executable, "-m", "weldopt", "plan", str(EXAMPLE), "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    # another process, another load: the same seeded detours, so the same bytes
+    assert (out / "trajectory.csv").read_bytes() == (job_folder / "trajectory.csv").read_bytes()
+
+
+@pytest.mark.parametrize(
+    "motion",
+    [
+        'type = "sine"\nmean = 0.001\namplitude = -0.003\nfrequency = 0.7\nphase = 0.3',
+        'type = "ramp"\nstart = 0.002\nend = -0.004\nt0 = 1.0\nt1 = 3.0',
+        'type = "table"\npoints = [[0.0, -0.002], [8.0, 0.004], [12.0, 0.0015]]',
+    ],
+)
+def test_a_driven_plate_is_checked_as_the_box_it_sweeps(tmp_path: Path, motion: str) -> None:
+    text = EXAMPLE.read_text().replace(
+        "size = [0.6, 0.5]\n", f"size = [0.6, 0.5]\n\n[workpiece.motion]\n{motion}\n", 1
+    )
+    task = load_task(_write(tmp_path, text))
+    assert task.job is not None
+    t = np.linspace(0.0, 60.0, 600_001)  # the offsets by dense sampling, not offset_range
+    off = task.workpiece.motion.offset(t)
+    plate = next(b for b in task.job.cell.bodies if b.name == "plate")
+    assert plate.size is not None
+    n = np.array([-1.0, 0.0, 0.0])  # the plate's normal, towards the robot
+    centre = plate.T_0_body[:3, 3]
+    surface = (centre - np.array([0.8, 0.0, 0.14])) @ n + plate.size[2] / 2  # along n from point
+    back = surface - plate.size[2]
+    assert surface == pytest.approx(off.max(), abs=1e-6)
+    assert back == pytest.approx(off.min() - 0.01, abs=1e-6)  # the example's 1 cm plate
+
+
+def test_a_plate_driven_into_the_torch_is_a_collision(tmp_path: Path) -> None:
+    text = EXAMPLE.read_text().replace(
+        "size = [0.6, 0.5]\n",
+        'size = [0.6, 0.5]\n\n[workpiece.motion]\ntype = "constant"\nvalue = 0.012\n',
+        1,
+    )
+    with pytest.raises(WeldoptError) as err:
+        plan_task(load_task(_write(tmp_path, text)))
+    assert "collision" in str(err.value) and "'plate'" in str(err.value)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from unittest.mock import ANY
 
 import numpy as np
 import pytest
+import tomllib
 
 from weldopt.core.seam import discretize
 from weldopt.errors import WeldoptError
@@ -25,8 +27,8 @@ type = "box"
 center = [0.725, 0.0, {z}]
 size = [0.05, 0.4, 0.02]
 """
-"""A clamp under the lower seam's torch: 4 mm below it (1 mm short of the margin) at the nominal
-orientation; in tool_axis mode the unconstrained solution tilts the torch towards it."""
+"""A clamp under the lower seam's torch: at ``z = -0.026`` its top reaches 4 mm into the torch at
+the nominal orientation; in tool_axis mode the unconstrained solution still touches it."""
 
 
 def _task_text(z: float, window_deg: float | None) -> str:
@@ -135,7 +137,10 @@ def test_tool_axis_job_over_the_clamp_plans_and_its_trajectory_clears_it(tmp_pat
     from weldopt.core.trajectory import Trajectory
     from weldopt.pipeline import run_plan
 
-    task = load_task(_write(tmp_path, _task_text(Z_CLEARABLE, 15.0)))
+    bundled = EXAMPLE.with_name("job_clamp.toml")  # the example is this task
+    generated = tomllib.loads(_task_text(Z_CLEARABLE, 15.0))
+    assert tomllib.loads(bundled.read_text()) == {**generated, "name": ANY}
+    task = load_task(bundled)
     out = tmp_path / "plan"
     run_plan(task, out)
     traj = Trajectory.read_csv(out / "trajectory.csv")

@@ -171,7 +171,9 @@ def read_job(
     if wp_body is not None:
         bodies.append(wp_body)
     else:
-        bodies.append(plate_body(wp.point, wp.normal, wp.size, wp.thickness))
+        # the plate swept over its [workpiece.motion] (offsets along the normal, all bounded)
+        lo, hi = wp.motion.offset_range()
+        bodies.append(plate_body(wp.point + hi * wp.normal, wp.normal, wp.size, wp.thickness + hi - lo))
     names = {"plate", "workpiece"}
     for t in top.tables("obstacle") if top.has("obstacle") else []:
         name = t.string("name")

@@ -73,6 +73,19 @@ class PlaneMotion:
         pts = p["points"]
         return np.interp(t, pts[:, 0], pts[:, 1])
 
+    def offset_range(self) -> tuple[float, float]:
+        """The smallest and largest offset over all time [m] (every kind is bounded)."""
+        p = self.params
+        if self.kind == "constant":
+            return float(p["value"]), float(p["value"])
+        if self.kind == "ramp":
+            return float(min(p["start"], p["end"])), float(max(p["start"], p["end"]))
+        if self.kind == "sine":
+            a = abs(float(p["amplitude"]))
+            return float(p["mean"]) - a, float(p["mean"]) + a
+        values = np.asarray(p["points"])[:, 1]
+        return float(values.min()), float(values.max())
+
     def rate(self, t: np.ndarray | float) -> np.ndarray:
         """Time derivative of the offset [m/s] (one-sided at the kinks of ramps and tables)."""
         t = np.asarray(t, dtype=float)

@@ -204,6 +204,7 @@ def _ompl_path(
             f"no collision-free path found for {what} within {budget:g} s of planning "
             "(OMPL RRTConnect); move the obstacle or the seams"
         )
-    ss.simplifySolution(budget)
     path = ss.getSolutionPath()
+    # to convergence, not for a time: a time limit would make the detour depend on the load
+    ss.getPathSimplifier().simplifyMax(path)
     return np.array([[path.getState(k)[i] for i in range(6)] for k in range(path.getStateCount())])

@@ -208,14 +208,17 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ig
     )
     rows = slice(k0, k1 + 1)  # without the single-seam plan's joint moves from and to home
     tr = timed.trajectory
-    try:  # the approach and retract too, before any air move is planned to them
+    # the approach and retract lines, before any air move is planned to them (the seam's samples
+    # are checked above, and the whole job between samples at the end)
+    lines = k0 + np.flatnonzero(np.isin(tr.phase[rows], ("approach", "retract")))
+    try:
         check_motion(
             model,
-            tr.q[rows],
-            tr.qd[rows],
+            tr.q[lines],
+            tr.qd[lines],
             dt,
             what=label,
-            describe=lambda k: f"its {tr.phase[k0 + k]} (sample {k0 + k} of its plan)",
+            describe=lambda k: f"its {tr.phase[lines[k]]} (sample {lines[k]} of its plan)",
         )
     except WeldoptError as exc:
         raise _named(exc, label) from None
