@@ -3,7 +3,8 @@
 Run: ``python bench/bench_collision.py``. Reference measured in the same run: one forward
 kinematics call per sample (``Robot.fk``), so the checking cost is also given as a ratio.
 Goals (issue 14): 10,000 samples checked (all pairs) under 1 s; the two-seam job with OMPL
-detours (examples/job_shelf.toml) under 5 s end to end.
+detours (examples/job_shelf.toml) under 5 s end to end. Also: the tool_axis clearance on the
+seam (examples/job_clamp.toml) against the same seam planned without it.
 """
 
 from __future__ import annotations
@@ -56,6 +57,40 @@ def main() -> None:
     t0 = time.perf_counter()
     mv = air_move(model, a, b, with_margin(robot.limits), traj.dt, what="bench")
     print(f"one detour planned again ({mv.method}): {time.perf_counter() - t0:.3f} s")
+    clearance_on_the_seam()
+
+
+def clearance_on_the_seam() -> None:
+    """tool_axis clearance (examples/job_clamp.toml): the lower seam planned with and without it."""
+    from weldopt.core.seam import discretize
+    from weldopt.planning.seam_clearance import SeamClearance
+    from weldopt.planning.seam_plan import plan_seam
+
+    task = load_task(EXAMPLE.with_name("job_clamp.toml"))
+    assert task.job is not None
+    js = task.job.seams[0]
+    model = build_collision_model(task.robot, task.job.cell)
+    samples = discretize(js.seam, js.orientation, js.step)
+    kw = dict(speed=js.speed, workpiece=task.workpiece, seam=js.seam, home=task.timing.home)
+    times = {}
+    for label, clearance in (("free", None), ("kept", SeamClearance(model, task.timing.standoff))):
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            plan = plan_seam(task.robot, samples, task.optimize, clearance=clearance, **kw)  # type: ignore[arg-type]
+            best = min(best, time.perf_counter() - t0)
+        times[label] = (best, plan)
+    (t_free, free), (t_kept, kept) = times["free"], times["kept"]
+    d_free = model.distances(free.path.q).min()
+    print(
+        f"tool_axis seam 'lower' of job_clamp ({len(samples)} samples): unconstrained "
+        f"{t_free:.2f} s (min distance {d_free * 1e3:.2f} mm); clearance kept {t_kept:.2f} s "
+        f"({kept.path.extras['clearance_rounds']} re-solves, min distance "
+        f"{kept.path.extras['seam_min_distance_m'] * 1e3:.2f} mm) = {t_kept / t_free:.1f}x"
+    )
+    t0 = time.perf_counter()
+    plan_task(task)
+    print(f"the tool_axis job end to end (plan_task): {time.perf_counter() - t0:.2f} s")
 
 
 if __name__ == "__main__":

@@ -173,7 +173,9 @@ def read_job(
     else:
         # the plate swept over its [workpiece.motion] (offsets along the normal, all bounded)
         lo, hi = wp.motion.offset_range()
-        bodies.append(plate_body(wp.point + hi * wp.normal, wp.normal, wp.size, wp.thickness + hi - lo))
+        bodies.append(
+            plate_body(wp.point + hi * wp.normal, wp.normal, wp.size, wp.thickness + hi - lo)
+        )
     names = {"plate", "workpiece"}
     for t in top.tables("obstacle") if top.has("obstacle") else []:
         name = t.string("name")

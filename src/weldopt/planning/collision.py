@@ -133,31 +133,35 @@ class CollisionModel:
         model, data, gm, gd = self.robot.model, self.data, self.geom_model, self.geom_data
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         objects = gm.geometryObjects
-        ends = [
-            (int(objects[cp.first].parentJoint), int(objects[cp.second].parentJoint))
-            for cp in gm.collisionPairs
-        ]
-        d = np.empty((len(q), len(ends)))
-        G = np.zeros((len(q), len(ends), model.nv))
+        j1 = np.array([int(objects[cp.first].parentJoint) for cp in gm.collisionPairs], dtype=int)
+        j2 = np.array([int(objects[cp.second].parentJoint) for cp in gm.collisionPairs], dtype=int)
+        P, nj = len(j1), model.njoints
+        d = np.empty((len(q), P))
+        G = np.zeros((len(q), P, model.nv))
+        J = np.zeros((nj, 6, model.nv))  # joint 0 (the universe: bodies, the base) stays zero
+        origin = np.zeros((nj, 3))
+        w1, w2, normal = np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3))
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
             pin.computeJointJacobians(model, data, q[k])
-            jac: dict[int, np.ndarray] = {}
-            for p, (r, (j1, j2)) in enumerate(zip(gd.distanceResults, ends, strict=True)):
+            for j in range(1, nj):
+                J[j] = pin.getJointJacobian(model, data, j, frame)
+                origin[j] = data.oMi[j].translation
+            for p, r in enumerate(gd.distanceResults):
                 d[k, p] = r.min_distance
-                w1 = np.asarray(r.getNearestPoint1())
-                w2 = np.asarray(r.getNearestPoint2())
-                gap = w2 - w1
-                norm = float(np.linalg.norm(gap))
-                n = gap / norm if norm > 1e-9 and r.min_distance > 0.0 else np.asarray(r.normal)
-                for j, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
-                    if j == 0:  # the universe: a body, or the base
-                        continue
-                    if j not in jac:
-                        jac[j] = pin.getJointJacobian(model, data, j, frame)
-                    J = jac[j]
-                    lever = w - data.oMi[j].translation
-                    G[k, p] += sign * (n @ J[:3] + np.cross(lever, n) @ J[3:])
+                w1[p] = r.getNearestPoint1()
+                w2[p] = r.getNearestPoint2()
+                normal[p] = r.normal
+            gap = w2 - w1
+            norm = np.linalg.norm(gap, axis=1)
+            apart = (norm > 1e-9) & (d[k] > 0.0)
+            n = np.where(apart[:, None], gap / np.where(apart, norm, 1.0)[:, None], normal)
+            for j, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
+                Jv, Jw = J[j, :3], J[j, 3:]  # (P, 3, nv)
+                lever_x_n = np.cross(w - origin[j], n)
+                G[k] += sign * (
+                    np.einsum("pi,piv->pv", n, Jv) + np.einsum("pi,piv->pv", lever_x_n, Jw)
+                )
         return d, G
 
     def pair_name(self, p: int) -> tuple[str, str]:
