@@ -156,9 +156,9 @@ class CollisionModel:
             norm = np.linalg.norm(gap, axis=1)
             apart = (norm > 1e-9) & (d[k] > 0.0)
             n = np.where(apart[:, None], gap / np.where(apart, norm, 1.0)[:, None], normal)
-            for j, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
-                Jv, Jw = J[j, :3], J[j, 3:]  # (P, 3, nv)
-                lever_x_n = np.cross(w - origin[j], n)
+            for joints, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
+                Jv, Jw = J[joints, :3], J[joints, 3:]  # (P, 3, nv)
+                lever_x_n = np.cross(w - origin[joints], n)
                 G[k] += sign * (
                     np.einsum("pi,piv->pv", n, Jv) + np.einsum("pi,piv->pv", lever_x_n, Jw)
                 )
