@@ -56,6 +56,13 @@ def test_robot_file_capsules_replace_the_generated_parts_of_their_joint(tmp_path
     a, b = frames[:, :3, 3], frames[:, :3, :3] @ o4 + frames[:, :3, 3]
     expected = [_point_segment(SPHERE_C, a[k], b[k]) - 0.07 - SPHERE_R for k in range(len(qs))]
     np.testing.assert_allclose(model.distances(qs)[:, p], expected, atol=1e-9)
+    import subprocess
+    import sys
+
+    shown = subprocess.run(
+        [sys.executable, "-m", "weldopt", "robot", str(path)], capture_output=True, text=True
+    )
+    assert "collision shapes given for joints [3]: forearm (capsule, joint 3)" in shown.stdout
 
 
 @pytest.mark.parametrize(

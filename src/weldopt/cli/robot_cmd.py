@@ -116,6 +116,14 @@ def run(args: argparse.Namespace) -> int:
             f"rotation rows {np.round(T[:3, :3], 6).tolist()}"
         )
     )
+    given = sorted({sh.joint for sh in robot.link_shapes})
+    if given:
+        shapes = ", ".join(f"{sh.name} ({sh.kind}, joint {sh.joint})" for sh in robot.link_shapes)
+        out.print(
+            escape(f"collision shapes given for joints {given}: {shapes}; the others generated")
+        )
+    else:
+        out.print("collision shapes: generated from the rows (docs/cell.md)")
     if written is not None:
         from weldopt.kinematics.urdf_write import companion_path
 
