@@ -380,3 +380,54 @@ def test_verified_ratios_of_the_bundled_plan_are_at_most_one():
     for ratio in (ver.velocity_ratio, ver.acceleration_ratio, ver.jerk_ratio):
         assert np.all(ratio <= 1.0)
     assert max(r.max() for r in plan.peak_ratios.values()) <= 1.0
+
+
+@pytest.mark.parametrize(
+    "name", ["seam_line", "seam_kuka_kr10r1420", "seam_abb_irb1600_6_120", "seam_fanuc_m10ia"]
+)
+def test_lines_solved_at_once_equal_the_iterative_continuation_point_by_point(name):
+    """The closed-form continuation of the approach/retract lines against the reference: the
+    iterative IK of each point from the previous point's solution (and FK round trips)."""
+    import weldopt.planning.lines as lines
+    from weldopt.pipeline import plan_task_seam
+    from weldopt.resources import example_path
+    from weldopt.task import load_task
+
+    task = load_task(example_path(f"{name}.toml"))
+    path = plan_task_seam(task).path
+    robot = task.robot
+    for q0 in (path.q[0], path.q[-1]):
+        T0 = robot.fk(q0, task.frame)
+        d = -task.timing.standoff * T0[:3, 2]
+        line = lines.line_path(robot, q0, d, 0.002, frame=task.frame)
+        poses = np.repeat(T0[None], len(line.s) - 1, axis=0)
+        poses[:, :3, 3] = T0[:3, 3] + line.s[1:, None] * d / np.linalg.norm(d)
+        assert lines._closed_form_continuation(robot, poses, q0, task.frame) is not None
+        ref = lines._iterative_continuation(robot, poses, line.s, q0, task.frame, "reference")
+        np.testing.assert_array_equal(line.q[0], q0)
+        np.testing.assert_allclose(line.q[1:], ref, atol=1e-9)
+        np.testing.assert_allclose(robot.fk(line.q[1:], task.frame), poses, atol=1e-11)
+
+
+def test_a_robot_the_closed_form_does_not_solve_gets_its_lines_by_the_iterative_ik():
+    import weldopt.planning.lines as lines
+    from weldopt.kinematics.mdh import MDHRow
+    from weldopt.kinematics.robot import Robot
+
+    task, _, _ = planned("seam_line")
+    rows = list(task.robot.rows)
+    rows[4] = MDHRow(
+        rows[4].alpha, rows[4].d + 0.03, rows[4].theta_offset, rows[4].r
+    )  # offset wrist
+    robot = Robot.from_mdh(rows)
+    with pytest.raises(InputError):
+        robot.ik_batch(robot.fk(robot.home)[None])
+    q0 = np.asarray(robot.home, dtype=float)
+    T0 = robot.fk(q0)
+    line = lines.line_path(robot, q0, -0.02 * T0[:3, 2], 0.004, frame="flange")
+    assert len(line.s) == 6
+    p = robot.fk(line.q)[:, :3, 3]
+    np.testing.assert_allclose(p, T0[:3, 3] - line.s[:, None] * T0[:3, 2], atol=1e-11)
+    np.testing.assert_allclose(
+        robot.fk(line.q)[:, :3, :3], np.repeat(T0[None, :3, :3], 6, 0), atol=1e-11
+    )

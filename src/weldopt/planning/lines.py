@@ -2,11 +2,19 @@
 
 From home a joint move goes to the stand-off configuration, then the TCP moves straight along
 the torch axis onto the seam start, ``standoff`` [m], with constant orientation; that line is
-solved by the iterative IK of :mod:`weldopt.kinematics` (Newton steps, from the previous
-point: continuation from the path's first configuration, so the line ends on it exactly),
+solved by continuation from the path's first configuration (so the line ends on it exactly),
 interpolated like the seam (:class:`~weldopt.planning.joint_path.JointPath`) and timed by the
 same 1-DOF law capped at ``approach_speed``. The retract mirrors it from the seam end
 (:func:`line_path`).
+
+Continuation: for a robot the closed form solves, every point of the line is solved at once
+(:meth:`~weldopt.kinematics.robot.Robot.ik_batch`, all branches) and each takes the solution
+nearest the previous point's; that is the iterative IK's answer from the previous point
+whenever the solution moves continuously (each joint by at most :data:`CONTINUATION_STEP`
+between points, every residual below :data:`IK_TOL` by the batch's own FK check). Otherwise
+-- another structure, a jump, a residual too large, a point out of reach or outside the limits
+-- the line is solved point by point by the iterative IK (Newton steps from the previous
+point), which also names the failing point.
 """
 
 from __future__ import annotations
@@ -22,7 +30,7 @@ from weldopt.planning.joint_path import JointPath
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import Robot
 
-__all__ = ["line_path", "MIN_STANDOFF", "IK_TOL"]
+__all__ = ["line_path", "MIN_STANDOFF", "IK_TOL", "CONTINUATION_STEP"]
 
 MIN_STANDOFF = 1e-4
 """Shortest ``timing.standoff`` [m] :func:`time_parametrize` accepts. The approach and retract
@@ -33,6 +41,11 @@ bound) is round-off."""
 
 IK_TOL = 1e-12
 """Residual the IK of each line point is solved to (position [m] and rotation angle [rad])."""
+
+CONTINUATION_STEP = 0.1
+"""Largest change of any joint between two points of a line [rad] that the closed-form
+continuation accepts as the same solution moving continuously (the points are at most
+``standoff / 4`` apart: a few mrad of joint motion at the bundled robots' reach)."""
 
 _IK_MAX_ITER = 50
 _IK_MAX_STEP = 0.2  # largest joint step of one IK iteration [rad]
@@ -64,8 +77,6 @@ def line_path(
         Unreachable: The iterative IK does not converge at a point (the sample is named).
         Infeasible: The line leaves the joint position limits.
     """
-    from weldopt.kinematics.ik_iterative import solve_ik_iterative
-
     d = np.asarray(displacement, dtype=float)
     length = float(np.linalg.norm(d))
     if not length > 0.0:
@@ -74,10 +85,55 @@ def line_path(
     T0 = robot.fk(q_start, frame)
     n = max(2, math.ceil(length / step - 1e-9))
     sig = np.linspace(0.0, length, n + 1)
-    qs = [np.array(q_start, dtype=float)]
-    for k, sk in enumerate(sig[1:], start=1):
-        T = T0.copy()
-        T[:3, 3] = T0[:3, 3] + sk * u
+    poses = np.repeat(T0[None], n, axis=0)
+    poses[:, :3, 3] = T0[:3, 3] + sig[1:, None] * u
+    q0 = np.array(q_start, dtype=float)
+    qs = _closed_form_continuation(robot, poses, q0, frame)
+    if qs is None:
+        qs = _iterative_continuation(robot, poses, sig, q0, frame, label)
+    return JointPath(sig, np.vstack([q0, qs]), label=label)
+
+
+def _closed_form_continuation(
+    robot: Robot, poses: np.ndarray, q_start: np.ndarray, frame: str
+) -> np.ndarray | None:
+    """``(n, 6)`` the closed-form solutions of ``poses`` followed from ``q_start``, or None.
+
+    None when the robot is not of the structure the closed form solves, or when the nearest
+    solution of some point is missing, farther than :data:`CONTINUATION_STEP` from the previous
+    point's, not within :data:`IK_TOL` of its pose, or outside the position limits (the
+    iterative continuation then decides, and names the failure).
+    """
+    try:
+        batch = robot.ik_batch(poses, q_ref=q_start, frame=frame, residual=True)
+    except InputError:  # not the closed form's structure
+        return None
+    assert batch.residual is not None
+    out = np.empty((len(poses), robot.nq))
+    prev = q_start
+    for k in range(len(poses)):
+        valid = batch.valid[k]
+        if not valid.any():
+            return None
+        cand = batch.q[k][valid]
+        jump = np.abs(cand - prev).max(axis=1)
+        i = int(np.argmin(jump))
+        if not (jump[i] <= CONTINUATION_STEP and batch.residual[k][valid][i] <= IK_TOL):
+            return None
+        prev = out[k] = cand[i]
+    if not bool(np.all(robot.limits.within_position(out))):
+        return None
+    return out
+
+
+def _iterative_continuation(
+    robot: Robot, poses: np.ndarray, sig: np.ndarray, q_start: np.ndarray, frame: str, label: str
+) -> np.ndarray:
+    """``(n, 6)`` the iterative IK of each of ``poses`` from the previous point's solution."""
+    from weldopt.kinematics.ik_iterative import solve_ik_iterative
+
+    qs = [q_start]
+    for k, (T, sk) in enumerate(zip(poses, sig[1:], strict=True), start=1):
         ik = solve_ik_iterative(
             robot, T, qs[-1], tol=IK_TOL, max_iter=_IK_MAX_ITER, max_step=_IK_MAX_STEP, frame=frame
         )
@@ -102,4 +158,4 @@ def line_path(
                 sample=k,
             )
         qs.append(q)
-    return JointPath(sig, np.array(qs), label=label)
+    return np.array(qs[1:])
