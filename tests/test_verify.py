@@ -237,3 +237,21 @@ def test_malformed_trajectories_are_input_errors():
     t[5:] += 1e-3
     with pytest.raises(InputError, match="uniform"):
         verify_trajectory(task.robot, _replace(tr, t=t))
+
+
+def test_the_time_laws_poses_shared_with_the_verification_are_the_samples_fk():
+    """TimedPlan.tcp against the explicit MDH product (a second FK), and the verification with
+    it equal to the one computing its own FK; a pose array of the wrong shape is refused."""
+    task, path, plan = planned("seam_l")
+    tr = plan.trajectory
+    assert plan.tcp is not None and not plan.tcp.flags.writeable
+    np.testing.assert_allclose(plan.tcp, task.robot.fk_explicit(tr.q, task.frame), atol=1e-12)
+    kw = dict(samples=path.samples, speed=task.speed, workpiece=task.workpiece, frame=task.frame)
+    own = verify_trajectory(task.robot, tr, **kw)
+    shared = verify_trajectory(task.robot, tr, tcp=plan.tcp, **kw)
+    assert json.dumps(shared.as_dict()) == json.dumps(own.as_dict())
+    moved = plan.tcp.copy()
+    moved[:, 2, 3] += 1e-3  # the verification reads the poses it is given
+    assert verify_trajectory(task.robot, tr, tcp=moved, **kw).seam_error > 0.9e-3
+    with pytest.raises(InputError, match="tcp must be"):
+        verify_trajectory(task.robot, tr, tcp=plan.tcp[1:], **kw)

@@ -99,6 +99,10 @@ class TimedPlan:
         min_plane_distance: ``{phase: signed distance [m]}``: the closest TCP approach to the
             workpiece plane in each phase (> 0: torch side).
         compute_time_s: Wall time of :func:`time_parametrize` [s].
+        tcp: ``(K, 4, 4)`` the pose of the seam frame (``frame``, ``T_0_tcp``) at every
+            trajectory sample, by :meth:`~weldopt.kinematics.robot.Robot.fk` of ``trajectory.q``
+            (computed for the workpiece-plane check; the verifications take it instead of
+            computing it again), or ``None``.
     """
 
     trajectory: Trajectory
@@ -108,6 +112,7 @@ class TimedPlan:
     speed_limit: SpeedLimit
     min_plane_distance: dict[str, float]
     compute_time_s: float
+    tcp: np.ndarray | None = None
 
     @property
     def phase_durations(self) -> dict[str, float]:
@@ -168,7 +173,7 @@ class TimedPlan:
         lim = self.speed_limit
         return report_dict(
             self,
-            exclude=("trajectory", "speed_limit"),
+            exclude=("trajectory", "speed_limit", "tcp"),
             keys={
                 "peak_ratios": "peak_ratio",
                 "speed": "speed_m_s",
@@ -301,7 +306,9 @@ def time_parametrize(
         postflow=options.postflow,
     )
     traj = sample_timeline(timeline, t_end, dt, q_home)
-    min_dist = _torch_side(robot, traj, workpiece, frame)
+    tcp = robot.fk(traj.q, frame)
+    tcp.setflags(write=False)
+    min_dist = _torch_side(traj, tcp, workpiece)
 
     true = robot.limits  # the ratios are against the robot's own limits
     ratios = {
@@ -317,6 +324,7 @@ def time_parametrize(
         speed_limit=travel.limit,
         min_plane_distance=min_dist,
         compute_time_s=_time.perf_counter() - t_wall,
+        tcp=tcp,
     )
 
 
@@ -416,11 +424,12 @@ def _seam_laws(
     return laws
 
 
-def _torch_side(
-    robot: Robot, traj: Trajectory, workpiece: Workpiece, frame: str
-) -> dict[str, float]:
-    """``{phase: closest signed distance to the plane}``; raises when the approach or retract crosses it."""
-    dist = workpiece.nominal_distance(robot.fk(traj.q, frame)[:, :3, 3])
+def _torch_side(traj: Trajectory, tcp: np.ndarray, workpiece: Workpiece) -> dict[str, float]:
+    """``{phase: closest signed distance to the plane}``; raises when the approach or retract crosses it.
+
+    ``tcp`` is ``(K, 4, 4)``: the seam frame's pose at every sample of ``traj``.
+    """
+    dist = workpiece.nominal_distance(tcp[:, :3, 3])
     min_dist: dict[str, float] = {}
     for ph in ("approach", "weld", "retract"):
         m = traj.phase == ph

@@ -192,6 +192,7 @@ def verify_trajectory(
     seam_tol: float = SEAM_TOL,
     at_rest_ends: bool = True,
     torques: bool = True,
+    tcp: np.ndarray | None = None,
 ) -> Verification:
     """Check a sampled trajectory against the robot's limits and the seam, from its samples alone.
 
@@ -215,13 +216,15 @@ def verify_trajectory(
         at_rest_ends: Treat the robot as standing still before and after the trajectory.
         torques: Check the joint torques (inverse dynamics of every sample, with gravity and
             the link and tool inertias) against the effort limits (module docstring).
+        tcp: ``(K, 4, 4)`` the poses ``robot.fk(trajectory.q, frame)`` when the caller has
+            them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`); default: computed.
 
     Returns:
         The verification (``.ok``, ``.violations``, ratios and errors).
 
     Raises:
-        InputError: Fewer than 4 samples, a non-uniform grid, or a joint count other than the
-            robot's.
+        InputError: Fewer than 4 samples, a non-uniform grid, a joint count other than the
+            robot's, or ``tcp`` not of shape ``(K, 4, 4)``.
     """
     t = np.asarray(trajectory.t, dtype=float)
     q = np.asarray(trajectory.q, dtype=float)
@@ -230,6 +233,8 @@ def verify_trajectory(
         raise InputError(f"verification needs at least 4 samples, got {K}")
     if q.shape != (K, robot.nq):
         raise InputError(f"trajectory.q must be ({K}, {robot.nq}), got {q.shape}")
+    if tcp is not None and np.shape(tcp) != (K, 4, 4):
+        raise InputError(f"tcp must be ({K}, 4, 4), the poses of the samples; got {np.shape(tcp)}")
     steps = np.diff(t)
     dt = float(steps.mean())
     if np.abs(steps - dt).max() > 1e-9 * max(dt, 1.0):
@@ -245,7 +250,7 @@ def verify_trajectory(
     need_fk = np.any(weld) and (samples is not None or speed is not None) or workpiece is not None
     tcp_max, speed_err, n_steady, seam_err, plane_min = 0.0, None, 0, None, None
     if need_fk:
-        p = robot.fk(q, frame)[:, :3, 3]
+        p = (robot.fk(q, frame) if tcp is None else np.asarray(tcp))[:, :3, 3]
         v = tcp_speed(p, dt)
         if at_rest_ends:
             v[0] = np.linalg.norm(p[1] - p[0]) / (2.0 * dt)

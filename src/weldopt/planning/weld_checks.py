@@ -20,6 +20,7 @@ import numpy as np
 
 from weldopt.core.seam import Arc, Seam
 from weldopt.core.torch_angles import angles_of, seam_frame
+from weldopt.errors import InputError
 from weldopt.planning.verification import Violation
 
 if TYPE_CHECKING:
@@ -187,6 +188,7 @@ def verify_weld(
     blends: Sequence[BlendCorner] = (),
     steady: Sequence[tuple[float, float]] = (),
     frame: str = "tcp",
+    tcp: np.ndarray | None = None,
 ) -> WeldCheck:
     """Measure the angles, progress speed, weave and blend deviation of a trajectory.
 
@@ -203,6 +205,9 @@ def verify_weld(
         blends: The blended corners (their radius bounds the deviation).
         steady: ``(t0, t1)`` windows [s] of the constant-speed weld.
         frame: The robot frame on the seam.
+        tcp: ``(K, 4, 4)`` the poses ``robot.fk(trajectory.q, frame)`` of every sample when
+            the caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`);
+            default: computed for the arc-on samples.
     """
     from weldopt.core.blend import polyline_distance
 
@@ -210,7 +215,11 @@ def verify_weld(
     on = np.asarray(trajectory.arc_on, dtype=bool)
     viol: list[Violation] = []
     idx = np.flatnonzero(on)
-    T = robot.fk(np.asarray(trajectory.q)[idx], frame)
+    if tcp is not None and np.shape(tcp) != (len(t), 4, 4):
+        raise InputError(
+            f"tcp must be ({len(t)}, 4, 4), the poses of the samples; got {np.shape(tcp)}"
+        )
+    T = robot.fk(np.asarray(trajectory.q)[idx], frame) if tcp is None else np.asarray(tcp)[idx]
     P = T[:, :3, 3]
     s, tang, foot = seam_progress(seam, P)
     ang = np.degrees(angles_of(T[:, :3, :3], tang, normal))
