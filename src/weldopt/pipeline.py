@@ -19,6 +19,7 @@ from weldopt.planning.seam_plan import SeamPlan, plan_seam
 from weldopt.task import Task
 
 if TYPE_CHECKING:
+    from weldopt.core.seam import SeamSamples
     from weldopt.core.trajectory import Trajectory
     from weldopt.planning.job import JobPlan
     from weldopt.planning.seam_nlp import SeamNLP
@@ -124,6 +125,7 @@ def weld_check(task: Task, timed: TimedPlan) -> WeldCheck:
         blends=task.blends,
         steady=timed.cruise_windows,
         frame=task.frame,
+        tcp=timed.tcp,
     )
 
 
@@ -134,6 +136,7 @@ def plan_task(
     all_branches: bool = False,
     on_stage: Callable[[str], None] | None = None,
     problem: SeamNLP | None = None,
+    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
 ) -> PlanOutcome:
     """Plan a task in memory: seam path, time law, verification (no files).
 
@@ -149,6 +152,8 @@ def plan_task(
         on_stage: Called with a short description as each stage starts (progress display).
         problem: A built seam NLP to reuse (:func:`weldopt.planning.seam_plan.plan_seam`'s
             ``problem``; rebuilt when its sample count or formulation does not fit).
+        nlp: Gives a built seam NLP for a seam's samples (a cache, as a study's workers keep),
+            for the task's seam when ``problem`` is not given and for each seam of a job.
 
     Returns:
         The outcome (``files`` empty).
@@ -165,7 +170,7 @@ def plan_task(
         # native code (CasADi building or solving the NLP, ruckig, coal) may swallow a Ctrl-C;
         # one seen anywhere in the stages is raised when they return, before anything is written
         with interrupts_kept():
-            return _plan_task(task, branch, all_branches, stage, problem)
+            return _plan_task(task, branch, all_branches, stage, problem, nlp)
     except Infeasible as exc:
         if task.weave is None:
             raise
@@ -206,12 +211,15 @@ def _plan_task(
     all_branches: bool,
     stage: Callable[[str], None],
     problem: SeamNLP | None = None,
+    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
 ) -> PlanOutcome:
     from weldopt.planning.timeline import time_parametrize
     from weldopt.planning.verify import verify_trajectory
 
     if task.job is not None:
-        return _plan_job(task, stage)
+        return _plan_job(task, stage, nlp)
+    if problem is None and nlp is not None:
+        problem = nlp(task.samples())
     stage("IK branches and seam NLP")
     seam = plan_task_seam(task, branch=branch, all_branches=all_branches, problem=problem)
     stage("time law (ruckig)")
@@ -233,6 +241,8 @@ def _plan_task(
         speed=None if task.weave is not None else task.speed,  # woven: the progress speed
         workpiece=task.workpiece,
         steady=timed.cruise_windows,
+        frame=task.frame,
+        tcp=timed.tcp,
     )
     ver.raise_for_violations()  # LimitViolation naming the worst one
     weld = weld_check(task, timed)
@@ -244,12 +254,24 @@ def _plan_task(
     return PlanOutcome(seam=seam, timed=timed, verification=ver, report=report)
 
 
-def _plan_job(task: Task, stage: Callable[[str], None]) -> PlanOutcome:
+def _plan_job(
+    task: Task,
+    stage: Callable[[str], None],
+    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
+) -> PlanOutcome:
     """A task with the cell keys: :func:`weldopt.planning.job.plan_job`, and its report."""
     from weldopt.planning.job import plan_job
 
     assert task.job is not None
-    job = plan_job(task.robot, task.job, task.workpiece, task.optimize, task.timing, on_stage=stage)
+    job = plan_job(
+        task.robot,
+        task.job,
+        task.workpiece,
+        task.optimize,
+        task.timing,
+        on_stage=stage,
+        nlp=nlp,
+    )
     first = job.plans[0]
     report = plan_report(task, first.plan)
     traj = job.trajectory

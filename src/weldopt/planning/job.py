@@ -27,10 +27,13 @@ from weldopt.planning.time_law import joint_move
 from weldopt.planning.travel_speed import with_margin
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from weldopt.core.seam import SeamSamples
     from weldopt.core.workpiece import Workpiece
     from weldopt.kinematics.robot import Robot
     from weldopt.planning.cell import Cell
-    from weldopt.planning.seam_nlp import OptimizeOptions
+    from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
     from weldopt.planning.timeline import TimingOptions
 
 DETOUR_FACTOR = 3.0
@@ -150,7 +153,7 @@ class _Piece:
     verification: Any
 
 
-def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ignore[no-untyped-def]
+def _plan_piece(robot, js, rev, workpiece, optimize, timing, model, nlp=None):  # type: ignore[no-untyped-def]
     from weldopt.planning.seam_plan import plan_seam
     from weldopt.planning.timeline import time_parametrize
     from weldopt.planning.verify import verify_trajectory
@@ -167,6 +170,7 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ig
             workpiece=workpiece,
             seam=seam,
             home=timing.home,
+            problem=None if nlp is None else nlp(samples),
         )
         check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
         timed = time_parametrize(
@@ -179,6 +183,7 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model):  # type: ig
             speed=js.speed,
             workpiece=workpiece,
             steady=timed.cruise_windows,
+            tcp=timed.tcp,
         )
         ver.raise_for_violations()
     except WeldoptError as exc:
@@ -202,6 +207,7 @@ def plan_job(
     timing: TimingOptions,
     *,
     on_stage: Any = None,
+    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
 ) -> JobPlan:
     """Plan a whole job: every seam, the order, the air moves, and the collision proof.
 
@@ -212,6 +218,9 @@ def plan_job(
         optimize: Seam NLP options.
         timing: Time-law options (``dt``, ``home``, stand-off).
         on_stage: Called with a short description as each stage starts.
+        nlp: Gives a built seam NLP for a seam's samples, to reuse
+            (:func:`weldopt.planning.seam_plan.plan_seam`'s ``problem``; a study's cache);
+            default: each seam builds its own.
 
     Returns:
         The plan.
@@ -235,7 +244,9 @@ def plan_job(
     for i, js in enumerate(job.seams):
         for d in range(dirs):
             stage(f"seam {js.name!r}" + (" reversed" if d else ""))
-            pieces[(i, d)] = _plan_piece(robot, js, bool(d), workpiece, optimize, timing, model)
+            pieces[(i, d)] = _plan_piece(
+                robot, js, bool(d), workpiece, optimize, timing, model, nlp
+            )
     lim = with_margin(robot.limits)
 
     def q_first(i: int, d: int) -> np.ndarray:

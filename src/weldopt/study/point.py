@@ -19,9 +19,10 @@ from typing import TYPE_CHECKING, Any
 from weldopt.errors import TaskFileError, WeldoptError
 
 if TYPE_CHECKING:
-    from weldopt.planning.seam_nlp import SeamNLP
+    from weldopt.core.seam import SeamSamples
+    from weldopt.kinematics.robot import Robot
+    from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
     from weldopt.study.sweep import Step
-    from weldopt.task import Task
 
 __all__ = ["RESULT_COLUMNS", "evaluate_point", "evaluate_chunk", "status_word", "nlp_for"]
 
@@ -61,29 +62,27 @@ def _kinematic_key(robot: Any) -> str:
     return h.hexdigest()
 
 
-def nlp_for(task: Task) -> SeamNLP:
-    """The seam NLP for a task, built once per worker process and reused.
+def nlp_for(robot: Robot, samples: SeamSamples, optimize: OptimizeOptions) -> SeamNLP:
+    """The seam NLP for a seam's samples, built once per worker process and reused.
 
     Keyed by the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation
-    and IPOPT's ``tol`` and ``max_iter``; the returned problem carries the task's own robot (its
-    limits are read at solve time).
+    and IPOPT's ``tol`` and ``max_iter``; the returned problem carries ``robot`` (its limits are
+    read at solve time). A job's seams each get theirs
+    (:func:`weldopt.pipeline.plan_task`'s ``nlp``).
     """
     from weldopt.planning.seam_nlp import build_seam_nlp
     from weldopt.planning.seam_plan import choose_formulation
 
-    samples = task.samples()
-    formulation = choose_formulation(task.optimize.orientation, samples)
-    o = task.optimize
-    key = (_kinematic_key(task.robot), len(samples), formulation, o.tol, o.max_iter)
+    formulation = choose_formulation(optimize.orientation, samples)
+    o = optimize
+    key = (_kinematic_key(robot), len(samples), formulation, o.tol, o.max_iter)
     problem = _NLP_CACHE.get(key)
     if problem is None:
         if len(_NLP_CACHE) >= _NLP_CACHE_SIZE:
             _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        problem = build_seam_nlp(
-            task.robot, len(samples), formulation, tol=o.tol, max_iter=o.max_iter
-        )
+        problem = build_seam_nlp(robot, len(samples), formulation, tol=o.tol, max_iter=o.max_iter)
         _NLP_CACHE[key] = problem
-    return dataclasses.replace(problem, robot=task.robot)
+    return dataclasses.replace(problem, robot=robot)
 
 
 def _num(x: Any) -> float:
@@ -94,7 +93,8 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     """Plan one point in memory and return its row (the :data:`RESULT_COLUMNS`).
 
     The task is built from the data (:func:`weldopt.task.task_from_data`) and planned by
-    :func:`weldopt.pipeline.plan_task` with a reused NLP; nothing is written. A point that
+    :func:`weldopt.pipeline.plan_task` with the worker's NLPs (:func:`nlp_for`, a job's seams
+    too); nothing is written. A point that
     fails -- a value the task reader refuses, an unreachable seam, an infeasible speed, a
     violated limit -- gets the failure's :func:`status_word`, its message as ``reason``, and
     the seam and sample the failure names (the seam index is 0 for the task's one seam).
@@ -117,7 +117,7 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     row.update(min_limit_margin=math.nan, min_distance_m=math.nan, cycle_time_s=math.nan)
     try:
         task = task_from_data(data, task_path)
-        outcome = plan_task(task, problem=nlp_for(task))
+        outcome = plan_task(task, nlp=lambda samples: nlp_for(task.robot, samples, task.optimize))
     except (KeyboardInterrupt, MemoryError):
         raise
     except Exception as exc:  # noqa: BLE001 - a point's failure is its row, never the study's
