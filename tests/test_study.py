@@ -71,16 +71,19 @@ def _reference(tmp_path: Path, y_end: float, speed: float) -> dict[str, object]:
     }
 
 
-def _cluster():
+def _cluster(n_workers: int = 1, processes: bool = False):
+    import logging
+
     from distributed import LocalCluster
 
     return LocalCluster(
-        n_workers=1,
+        n_workers=n_workers,
         threads_per_worker=1,
-        processes=False,
+        processes=processes,
         protocol="tcp://",
         host="127.0.0.1",
         dashboard_address=None,
+        silence_logs=logging.CRITICAL,
     )
 
 
@@ -239,3 +242,144 @@ def test_best_point_task_files_read_back_as_the_same_data() -> None:
         "seg": [{"type": "line", "to": [1.0, 2.0, 3.0]}, {"type": "arc", "sub": {"x": 1}}],
     }
     assert tomllib.loads(dumps(data)) == data
+
+
+class _DieOnce:
+    """A Dask worker plugin (test only): the first worker to plan the point with this speed
+    writes its pid into ``marker`` and exits at once, as a killed worker process would."""
+
+    def __init__(self, marker: str, speed: float) -> None:
+        self.marker, self.speed = marker, speed
+
+    def setup(self, worker) -> None:  # noqa: ANN001 - distributed's hook
+        import os
+
+        import weldopt.study.point as point
+
+        real, marker, speed = point.evaluate_point, self.marker, self.speed
+
+        def evaluate_point(data, task_path):  # noqa: ANN001, ANN202
+            if data["seam"]["speed"] == speed and not os.path.exists(marker):
+                with open(marker, "w") as fh:
+                    fh.write(str(os.getpid()))
+                os._exit(1)
+            return real(data, task_path)
+
+        point.evaluate_point = evaluate_point
+
+
+def test_a_worker_that_dies_mid_chunk_has_its_chunk_retried_and_the_study_completes(
+    tmp_path: Path,
+) -> None:
+    import os
+    import sys
+
+    import cloudpickle
+    from distributed import Client
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    study_file = _study(tmp_path)
+    marker = tmp_path / "died.pid"
+    plugin = type("DieOnce", (_DieOnce, WorkerPlugin), {})(str(marker), 3.0)
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        with _cluster(n_workers=2, processes=True) as cluster, Client(cluster) as client:
+            client.register_plugin(plugin)
+            pids = set(client.run(os.getpid).values())
+            result = run_study(
+                load_study(study_file),
+                tmp_path / "out",
+                scheduler=cluster.scheduler_address,
+                chunk_size=2,
+                plot=False,
+            )
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    dead = int(marker.read_text())
+    assert dead in pids  # a worker of the cluster died while planning its chunk
+    with pytest.raises(ProcessLookupError):
+        os.kill(dead, 0)
+    rows = _rows(tmp_path / "out" / "study.csv")
+    assert result.planned == len(rows) == 4
+    for r in rows:  # the chunk of the dead worker was planned again, in full
+        ref = _reference(tmp_path, float(r["seam.points[1][1]"]), float(r["seam.speed"]))
+        assert r["status"] == ref["status"], r
+        if ref["status"] == "ok":
+            assert float(r["cycle_time_s"]) == pytest.approx(ref["cycle_time_s"], abs=1e-9)
+
+
+def test_the_progress_bar_shows_points_done_the_rate_of_this_run_and_the_time_left() -> None:
+    from rich.console import Console
+
+    from weldopt.cli.study_cmd import progress_bar
+
+    clock = [100.0]
+    console = Console(width=120, record=True, force_terminal=False)
+    bar = progress_bar(console, get_time=lambda: clock[0])
+    task = bar.add_task("study", total=100, completed=40, first=40)  # 40 found in the folder
+
+    def line() -> str:
+        return " ".join(str(c.render(bar.tasks[task])).strip() for c in bar.columns[2:])
+
+    assert line() == "40/100 - points/s -:--:-- left"
+    clock[0] += 4.0
+    bar.update(task, completed=50)  # 10 planned in 4 s: 2.5 points/s, 50 left: 20 s
+    assert line() == "50/100 2.5 points/s 0:00:20 left"
+    clock[0] += 36.0
+    bar.update(task, completed=80)  # 40 in 40 s: 1 point/s, 20 left: 20 s
+    assert line() == "80/100 1.0 points/s 0:00:20 left"
+    clock[0] += 4000.0
+    bar.update(task, completed=81)  # 41 in 4040 s, 19 left: 1872.2 s -> 1873 s
+    assert line() == "81/100 0.0 points/s 0:31:13 left"
+    bar.update(task, completed=100)
+    assert line().endswith("0:00:00 left")
+
+
+def test_study_points_of_a_cell_job_equal_the_full_plan_of_each_point(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The bundled placement study's path (worker NLP cache, in memory) against plan_task of
+    the cell task file written out with the base moved (its own NLPs, no cache)."""
+    import weldopt.planning.seam_nlp as seam_nlp
+    import weldopt.study.point as point
+    from weldopt.resources import example_path
+
+    built: list[int] = []
+    real_build = seam_nlp.build_seam_nlp
+
+    def counted(robot, n, *a, **kw):  # noqa: ANN001, ANN202
+        built.append(n)
+        return real_build(robot, n, *a, **kw)
+
+    monkeypatch.setattr(point, "_NLP_CACHE", {})
+    monkeypatch.setattr(seam_nlp, "build_seam_nlp", counted)
+    study = load_study(example_path().parent / "studies" / "placement.toml")
+    text = study.task_path.read_text()
+    assert text.count("translation = [0.0, 0.0, 0.0]") == 1
+    statuses = []
+    for x, y in ((0.45, -0.6), (0.15, 0.3), (0.6, 0.0), (-0.6, 0.0)):
+        row = point.evaluate_point(study.point_data([x, y]), study.task_path)
+        f = tmp_path / f"cell_{x}_{y}.toml"
+        f.write_text(
+            text.replace("translation = [0.0, 0.0, 0.0]", f"translation = [{x}, {y}, 0.0]")
+        )
+        try:
+            out = plan_task(load_task(f))
+        except WeldoptError as exc:
+            assert row["status"] == status_word(exc), (x, y, row["reason"])
+            statuses.append(row["status"])
+            continue
+        assert row["status"] == "ok", (x, y, row["reason"])
+        statuses.append("ok")
+        assert row["branch"] == out.report["branch"]
+        assert row["min_limit_margin"] == pytest.approx(
+            out.report["extras"]["min_limit_margin"], abs=1e-9
+        )
+        assert row["min_distance_m"] == pytest.approx(
+            out.report["collision"]["min_distance_m"], abs=1e-9
+        )
+        assert row["cycle_time_s"] == pytest.approx(out.report["timing"]["duration_s"], abs=1e-9)
+    assert statuses == ["ok", "ok", "collision_found", "unreachable"]
+    # the study's two feasible points shared one NLP, built once (by the cache: the references
+    # build theirs in plan_seam, which this count does not see)
+    assert len(built) == 1

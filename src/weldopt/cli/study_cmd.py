@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
+from typing import Any
 
 
 def _positive(text: str) -> int:
@@ -72,21 +75,63 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
     return p
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the study and print a summary."""
-    import time
-    from typing import Any
+def progress_bar(console: Any, get_time: Callable[[], float] | None = None) -> Any:
+    """The study's progress bar: points done of the grid, the rate of this run, the time left.
 
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        ProgressColumn,
-        TextColumn,
-        TimeRemainingColumn,
-    )
+    The rate is the points planned since the bar's task was added (points found in the folder
+    at the start do not count) over the time since then; the time left is the points still to
+    plan at that rate.
+
+    Args:
+        console: The rich console to draw on (stderr).
+        get_time: The clock [s] (default: rich's monotonic clock).
+
+    Returns:
+        A :class:`rich.progress.Progress`; add the study as its task with the fields
+        ``first`` (points already done when it starts).
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn
     from rich.text import Text
 
+    def rate(task: Any) -> float | None:
+        n = task.completed - task.fields["first"]
+        dt = task.elapsed
+        return n / dt if n > 0 and dt else None
+
+    class Rate(ProgressColumn):
+        """Points per second planned in this run."""
+
+        def render(self, task: Any) -> Text:
+            r = rate(task)
+            return Text("- points/s" if r is None else f"{r:.1f} points/s")
+
+    class TimeLeft(ProgressColumn):
+        """The points still to plan at this run's rate, as h:mm:ss."""
+
+        def render(self, task: Any) -> Text:
+            r = rate(task)
+            if task.finished:
+                return Text("0:00:00 left")
+            if r is None:
+                return Text("-:--:-- left")
+            m, sec = divmod(math.ceil((task.total - task.completed) / r), 60)
+            h, m = divmod(m, 60)
+            return Text(f"{h:d}:{m:02d}:{sec:02d} left")
+
+    return Progress(
+        TextColumn("planning"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        Rate(),
+        TimeLeft(),
+        console=console,
+        transient=False,
+        get_time=get_time,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study and print a summary."""
     from weldopt.cli._common import console
     from weldopt.errors import InputError
     from weldopt.study import load_study, run_study
@@ -101,32 +146,12 @@ def run(args: argparse.Namespace) -> int:
         f"[bold]weldopt study[/]: {study.path} - {study.n_points:,} points ({counts}), "
         f"task {study.task_path}"
     )
-
-    class Rate(ProgressColumn):
-        """Points per second planned in this run."""
-
-        def render(self, task: object) -> Text:
-            f = task.fields  # type: ignore[attr-defined]
-            dt = time.perf_counter() - f["t0"]
-            n = task.completed - f["first"]  # type: ignore[attr-defined]
-            return Text(f"{n / dt:.1f} points/s" if n > 0 and dt > 0 else "- points/s")
-
-    with Progress(
-        TextColumn("planning"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        Rate(),
-        TimeRemainingColumn(),
-        console=err,
-        transient=False,
-    ) as bar:
+    with progress_bar(err) as bar:
         state: dict[str, Any] = {}
 
         def progress(done: int, total: int) -> None:
             if "id" not in state:
-                state["id"] = bar.add_task(
-                    "study", total=total, completed=done, first=done, t0=time.perf_counter()
-                )
+                state["id"] = bar.add_task("study", total=total, completed=done, first=done)
             bar.update(state["id"], completed=done)
 
         result = run_study(
