@@ -246,20 +246,21 @@ def test_best_point_task_files_read_back_as_the_same_data() -> None:
 
 class _DieOnce:
     """A Dask worker plugin (test only): the first worker to plan the point with this speed
-    writes its pid into ``marker`` and exits at once, as a killed worker process would."""
+    writes its pid into ``marker`` and exits at once, as a killed worker process would (every
+    worker that plans it, with ``always``)."""
 
-    def __init__(self, marker: str, speed: float) -> None:
-        self.marker, self.speed = marker, speed
+    def __init__(self, marker: str, speed: float, always: bool = False) -> None:
+        self.marker, self.speed, self.always = marker, speed, always
 
     def setup(self, worker) -> None:  # noqa: ANN001 - distributed's hook
         import os
 
         import weldopt.study.point as point
 
-        real, marker, speed = point.evaluate_point, self.marker, self.speed
+        real, marker, speed, always = point.evaluate_point, self.marker, self.speed, self.always
 
         def evaluate_point(data, task_path):  # noqa: ANN001, ANN202
-            if data["seam"]["speed"] == speed and not os.path.exists(marker):
+            if data["seam"]["speed"] == speed and (always or not os.path.exists(marker)):
                 with open(marker, "w") as fh:
                     fh.write(str(os.getpid()))
                 os._exit(1)
@@ -306,6 +307,41 @@ def test_a_worker_that_dies_mid_chunk_has_its_chunk_retried_and_the_study_comple
         assert r["status"] == ref["status"], r
         if ref["status"] == "ok":
             assert float(r["cycle_time_s"]) == pytest.approx(ref["cycle_time_s"], abs=1e-9)
+
+
+def test_a_chunk_that_kills_every_worker_is_a_clear_error_and_the_finished_points_are_kept(
+    tmp_path: Path,
+) -> None:
+    import sys
+
+    import cloudpickle
+    import dask
+    from distributed import Client
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    from weldopt.study.runner import _StudyFolder
+
+    study = load_study(_study(tmp_path))
+    plugin = type("DieAlways", (_DieOnce, WorkerPlugin), {})(str(tmp_path / "pid"), 3.0, True)
+    out = tmp_path / "out"
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        with (
+            dask.config.set({"distributed.scheduler.allowed-failures": 0}),
+            _cluster(n_workers=1, processes=True) as cluster,
+            Client(cluster) as client,
+        ):
+            client.register_plugin(plugin)
+            with pytest.raises(
+                WeldoptError, match=r"chunk of 1 points (\d) \.\.\. \1 .*killed every worker"
+            ):
+                run_study(study, out, scheduler=cluster.scheduler_address, chunk_size=1, plot=False)
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    missing = study.n_points - len(_StudyFolder(out, study).done())
+    with _cluster() as cluster:  # the rerun plans the rest
+        result = run_study(study, out, scheduler=cluster.scheduler_address, plot=False)
+    assert result.planned == missing >= 1 and len(_rows(out / "study.csv")) == 4
 
 
 def test_the_progress_bar_shows_points_done_the_rate_of_this_run_and_the_time_left() -> None:

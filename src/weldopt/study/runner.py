@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from weldopt._io import atomic_path, output_error
-from weldopt.errors import InputError, OutputError
+from weldopt.errors import InputError, OutputError, WeldoptError
 from weldopt.plan_folder import LOCK
 from weldopt.study.point import RESULT_COLUMNS, evaluate_chunk
 from weldopt.study.sweep import Study
@@ -35,6 +35,7 @@ __all__ = [
     "BEST_DIR",
     "CONNECT_TIMEOUT_S",
     "usable_cores",
+    "local_cluster",
 ]
 
 STUDY_CSV = "study.csv"
@@ -209,11 +210,38 @@ def usable_cores() -> int:
     return os.cpu_count() or 1
 
 
-@contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+def local_cluster(n_workers: int) -> Any:
+    """The embedded cluster: ``n_workers`` worker processes of one thread each, on 127.0.0.1.
+
+    Dask's nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536``
+    (``distributed.nanny.pre-spawn-environ``), to hand freed memory back to the system at once;
+    glibc then also stops raising its mmap threshold, so every array of more than 128 kB (a
+    point's trajectory columns) is mapped and unmapped afresh, which made a point about 40 %
+    slower on a worker than in this process (``bench/README.md``). A study's workers hold
+    little memory: the variable is left unset for them.
+
+    Returns:
+        A started :class:`distributed.LocalCluster` (a context manager).
+    """
     import logging
 
-    from distributed import Client, LocalCluster
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -227,16 +255,8 @@ def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
         with client:
             yield client
         return
-    n = workers or usable_cores()
     with (
-        LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster,
+        local_cluster(workers or usable_cores()) as cluster,
         Client(cluster, set_as_default=False) as client,
     ):
         yield client
@@ -273,6 +293,9 @@ def run_study(
         OutputError: The folder holds another study or files weldopt did not write, another
             process writes it, or the file system refuses.
         InputError: The scheduler cannot be reached.
+        WeldoptError: A chunk's workers died each time it ran (Dask's
+            ``distributed.scheduler.allowed-failures``, 3 by default, then it gives up); the
+            finished chunks are kept (a rerun plans the rest).
     """
     out = Path(out_dir)
     progress = on_progress or (lambda _d, _n: None)
@@ -301,13 +324,27 @@ def run_study(
                     )
                     for chunk in chunks
                 ]
-                from distributed import as_completed
+                from distributed import KilledWorker, as_completed
 
+                span = {
+                    f.key: (c[0][0], c[-1][0], len(c)) for f, c in zip(futures, chunks, strict=True)
+                }
                 try:
                     for fut in as_completed(futures, loop=client.loop):
+                        try:
+                            done = fut.result()
+                        except KilledWorker as exc:
+                            a, b, m = span[fut.key]
+                            raise WeldoptError(
+                                f"the chunk of {m} points {a} ... {b} (in grid order, from 0) "
+                                f"killed every worker that ran it ({type(exc).__name__}: {exc}); "
+                                f"the finished points are kept in {out}: find what "
+                                "kills the workers (memory? see the workers' logs) and run the "
+                                "study again to plan the rest"
+                            ) from None
                         results = [
                             (i, {**dict(zip(study.keys, points[i], strict=True)), **r})
-                            for i, r in fut.result()
+                            for i, r in done
                         ]
                         fut.release()
                         folder.write_part(results)
