@@ -210,12 +210,22 @@ def test_a_value_the_task_reader_refuses_is_that_points_status(tmp_path: Path) -
     assert row["status"] == "task_file_error" and "seam.speed" in row["reason"]
 
 
-def test_unreachable_scheduler_is_a_clear_error_within_10_s(tmp_path: Path) -> None:
-    study = load_study(_study(tmp_path))
+def test_unreachable_scheduler_is_a_clear_error_within_10_s(tmp_path: Path, capsys) -> None:
+    study_file = _study(tmp_path)
     t0 = time.perf_counter()
     with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
-        run_study(study, tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+        run_study(load_study(study_file), tmp_path / "out", scheduler="tcp://127.0.0.1:9")
     assert time.perf_counter() - t0 < 10.0
+    assert not (tmp_path / "out").exists()  # nothing left behind
+    t0 = time.perf_counter()
+    out = tmp_path / "cli"
+    assert (
+        main(["study", str(study_file), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"]) == 1
+    )
+    assert time.perf_counter() - t0 < 10.0
+    err = capsys.readouterr().err
+    assert "tcp://127.0.0.1:9" in err and "dask scheduler" in err and "Traceback" not in err
+    assert not out.exists()
 
 
 def test_another_study_or_foreign_files_in_the_folder_are_refused(tmp_path: Path) -> None:

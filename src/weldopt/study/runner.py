@@ -137,6 +137,8 @@ def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
         raise InputError("the output folder is an empty path; give a folder name")
     if path.exists() and not path.is_dir():
         raise OutputError(f"{path}: is a file, not a folder; choose another --out", path=path)
+    created = not path.exists()
+    discard = False
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -173,11 +175,27 @@ def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
             }
             with atomic_path(state) as tmp:
                 tmp.write_text(json.dumps(record, indent=2) + "\n")
-        yield _StudyFolder(path, study)
+            discard = True  # until a chunk is finished: this run's state, nothing else
+        try:
+            yield _StudyFolder(path, study)
+        except BaseException:
+            if discard and not any(state.parent.glob("part-*.csv")):
+                # nothing of the study was finished (an unreachable scheduler, Ctrl-C early):
+                # leave no folder behind, or the one found as it was
+                with contextlib.suppress(OSError):
+                    state.unlink()
+                    state.parent.rmdir()
+            else:
+                discard = False
+            raise
+        discard = False
     finally:
         os.close(fd)
         with contextlib.suppress(OSError):
             (path / LOCK).unlink()
+        if discard and created:
+            with contextlib.suppress(OSError):
+                path.rmdir()
 
 
 def rank_points(rows: Sequence[dict[str, Any]], rank: Sequence[str]) -> tuple[int, ...]:
