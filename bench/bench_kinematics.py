@@ -6,7 +6,8 @@ Then the single-call section (issue 17): ``robot.ik(T)`` (all 8 branches) agains
 closed form in plain ``math`` (:func:`course_ik_math`, written here as the yardstick), ``robot.fk``
 against raw Pinocchio (``framesForwardKinematics`` + the frame placement) and the analytic
 ``robot.jacobian`` against raw ``computeFrameJacobian``, each pair timed alternately in the same
-run, with the batched ``ik_batch`` per pose on 10,000 poses (goals: 1.5x, 3x, 8x, <= 1 us).
+run (:func:`paired`), with the batched ``ik_batch`` per pose on 10,000 poses (goals: 1.5x, 3x,
+8x, <= 1 us).
 
 Each figure is the best of several repeats (``time.perf_counter``), each repeat long enough
 (>= 0.2 s) to average out timer resolution; batched figures are given per pose. Ratios are
@@ -27,6 +28,7 @@ import numpy as np
 import weldopt
 
 REPEATS = 5
+_TWO_PI = 2.0 * math.pi
 MIN_REPEAT_TIME = 0.2  # [s]
 
 
@@ -51,13 +53,81 @@ def time_per_call(fn: Callable[[], object], per: int = 1) -> float:
     return best / per
 
 
-def course_ik_math(T, l1=0.5, l2=0.4):
-    """All 8 branches of the course arm by the formulas of docs/ik.md, plain math on floats.
+def paired(
+    fn: Callable[[], object], ref: Callable[[], object], rounds: int = 41, block: float = 0.02
+) -> tuple[float, float, float, float]:
+    """``fn`` against ``ref`` in alternating blocks of calls, so that both see the same load.
 
-    ``T``: the 16 entries of ``T_0_6``, row-major (``r_1 = 0``, the course's table). Returns 8
-    tuples ``(q1..q6)`` [rad] in weldopt's branch order, or None when out of reach.
+    Each of ``rounds`` rounds times a block of calls (about ``block`` seconds) of ``fn``, then
+    of ``ref``, in an order that alternates from round to round. The blocks are timed in CPU
+    time of this process (``time.process_time``), so that the time the process spends waiting
+    for a core taken by other jobs is not counted.
+
+    Returns:
+        The best time per call of ``fn`` and of ``ref`` [s], the median and the lowest of the
+        per-round ratios ``fn / ref``.
     """
-    R00, R01, R02, px, R10, R11, R12, py, R20, R21, R22, pz = T[:12]
+    fn(), ref()  # warm-up
+    n = max(1, int(block / max(time_per_call(ref), 1e-9)))
+    ts, ts_ref, ratios = [], [], []
+    for k in range(rounds):
+        pair = []
+        for f in (fn, ref) if k % 2 == 0 else (ref, fn):
+            t0 = time.process_time()
+            for _ in range(n):
+                f()
+            pair.append((time.process_time() - t0) / n)
+        t, t_ref = pair if k % 2 == 0 else pair[::-1]
+        ts.append(t)
+        ts_ref.append(t_ref)
+        ratios.append(t / t_ref)
+    return min(ts), min(ts_ref), float(np.median(ratios)), min(ratios)
+
+
+def course_ik_math(T, lo, hi, l1=0.5, l2=0.4):
+    """What ``robot.ik(T)`` returns for the course arm, by the formulas of docs/ik.md, plain math.
+
+    The yardstick of the single call: the input checks of a ``T_0_6`` (16 entries, finite, last
+    row ``[0, 0, 0, 1]``, an orthonormal right-handed rotation to ``1e-6``), the course's closed
+    form for all 8 branches in weldopt's order, each joint value's ``2 pi`` representative within
+    the limits nearest 0 (else the one nearest the limit interval) and the limit mask. Not
+    handled, unlike ``robot.ik``: other arms, joint offsets and directions, the singular cases,
+    the unreachable distance, a reference configuration.
+
+    Args:
+        T: The 16 entries of ``T_0_6``, row-major (``r_1 = 0``, the course's table).
+        lo: ``(6,)`` lower joint limits, slack included [rad].
+        hi: ``(6,)`` upper joint limits, slack included [rad].
+        l1: Upper arm ``d_3`` [m].
+        l2: Forearm ``r_4`` [m].
+
+    Returns:
+        8 lists ``[q1..q6]`` [rad] and 8 within-limits flags, or None when out of reach.
+    """
+    if len(T) != 16:
+        raise ValueError("T must have 16 entries")
+    for v in T:
+        if not math.isfinite(v):
+            raise ValueError("T has a non-finite entry")
+    R00, R01, R02, px, R10, R11, R12, py, R20, R21, R22, pz, a, b, c, d = T
+    if abs(a) + abs(b) + abs(c) + abs(d - 1.0) > 1e-9:
+        raise ValueError("the last row of T must be [0, 0, 0, 1]")
+    if (
+        abs(R00 * R00 + R10 * R10 + R20 * R20 - 1.0) > 1e-6
+        or abs(R01 * R01 + R11 * R11 + R21 * R21 - 1.0) > 1e-6
+        or abs(R02 * R02 + R12 * R12 + R22 * R22 - 1.0) > 1e-6
+        or abs(R00 * R01 + R10 * R11 + R20 * R21) > 1e-6
+        or abs(R00 * R02 + R10 * R12 + R20 * R22) > 1e-6
+        or abs(R01 * R02 + R11 * R12 + R21 * R22) > 1e-6
+    ):
+        raise ValueError("the rotation of T is not orthonormal")
+    det = (
+        R00 * (R11 * R22 - R12 * R21)
+        - R01 * (R10 * R22 - R12 * R20)
+        + R02 * (R10 * R21 - R11 * R20)
+    )
+    if abs(det - 1.0) > 1e-6:
+        raise ValueError("the rotation of T is a reflection")
     rho = math.hypot(px, py)
     phi = math.atan2(py, px)
     k = 2.0 * l1 * l2
@@ -88,7 +158,20 @@ def course_ik_math(T, l1=0.5, l2=0.4):
             q6 = math.atan2(-M11, M10)
             out.append((t1, q2, q3, q4, q5, q6))
             out.append((t1, q2, q3, q4 + math.pi, -q5, q6 + math.pi))
-    return out
+    rows, within = [], []
+    for branch in out:
+        row, inside = [], True
+        for x, low, high in zip(branch, lo, hi, strict=True):
+            o = x - _TWO_PI * round(x / _TWO_PI)  # nearest 0
+            if not low <= o <= high:  # one period towards the range, if that is nearer it
+                s = o - _TWO_PI if o > high else o + _TWO_PI
+                if max(s - high, low - s) < max(o - high, low - o):
+                    o = s
+                inside = inside and low <= o <= high
+            row.append(o)
+        rows.append(row)
+        within.append(inside)
+    return rows, within
 
 
 def regular_configurations(robot: weldopt.Robot, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -174,12 +257,16 @@ def single_call_section(robot: weldopt.Robot, Q: np.ndarray, rng: np.random.Gene
     lwa = pin.LOCAL_WORLD_ALIGNED
     q = Q[0]
     Ts = robot.fk(Q[:200])
-    worst = 0.0  # the yardstick is the same closed form: check it against robot.ik first
+    lim = robot.limits
+    lo = (lim.position_lower - 1e-9).tolist()  # the slack of robot.ik (LIMIT_TOL)
+    hi = (lim.position_upper + 1e-9).tolist()
+    worst = 0.0  # the yardstick returns what robot.ik returns: check it on 200 poses first
     for T in Ts:
-        ref = course_ik_math(T.ravel().tolist())
+        ref = course_ik_math(T.ravel().tolist(), lo, hi)
         assert ref is not None
-        d = np.asarray(ref) - robot.ik(T).q
-        worst = max(worst, float(np.abs(np.remainder(d + math.pi, 2 * math.pi) - math.pi).max()))
+        sol = robot.ik(T)
+        assert ref[1] == sol.within_limits.tolist()
+        worst = max(worst, float(np.abs(np.asarray(ref[0]) - sol.q).max()))
     assert worst < 1e-9, worst
     T = Ts[0]
 
@@ -191,8 +278,8 @@ def single_call_section(robot: weldopt.Robot, Q: np.ndarray, rng: np.random.Gene
         (
             "robot.ik(T), all 8",
             lambda: robot.ik(T),
-            "course formulas, plain math",
-            lambda: course_ik_math(T.ravel().tolist()),
+            "course formulas + checks, representatives, limits, plain math",
+            lambda: course_ik_math(T.ravel().tolist(), lo, hi),
             1.5,
         ),
         (
@@ -211,21 +298,19 @@ def single_call_section(robot: weldopt.Robot, Q: np.ndarray, rng: np.random.Gene
         ),
     ]
     print()
-    print("single call (issue 17), each pair alternated 3 times, best of each:")
-    print("| call | time [us] | reference | time [us] | ratio | goal |")
+    print(
+        "single call (issue 17), each pair in 41 alternating rounds of ~20 ms blocks: best time "
+        "of each, median (and lowest) per-round ratio:"
+    )
+    print("| call | time [us] | reference | time [us] | ratio, median (lowest) | goal |")
     print("|---|---:|---|---:|---:|---:|")
     for name, fn, ref_name, ref_fn, goal in pairs:
-        ts, ts_ref = [], []
-        for _ in range(3):  # alternated, so that both see the same load
-            ts.append(time_per_call(fn))
-            ts_ref.append(time_per_call(ref_fn))
-        t, t_ref = min(ts), min(ts_ref)
-        ok = "met" if t / t_ref <= goal else "NOT met"
+        t, t_ref, ratio, lowest = paired(fn, ref_fn)
+        ok = "met" if ratio <= goal else "NOT met"
         print(
             f"| {name} | {t * 1e6:.2f} | {ref_name} | {t_ref * 1e6:.2f} | "
-            f"**{t / t_ref:.2f}x** | <= {goal:g}x ({ok}) |"
+            f"**{ratio:.2f}x** ({lowest:.2f}x) | <= {goal:g}x ({ok}) |"
         )
-    lim = robot.limits
     Qb = rng.uniform(lim.position_lower, lim.position_upper, size=(10_000, 6))
     Tb = robot.fk_explicit(Qb)
     t_batch = time_per_call(lambda: robot.ik_batch(Tb), per=len(Tb))

@@ -30,9 +30,9 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from weldopt.core.arrays import readonly
-from weldopt.core.rotations import ROTATION_TOL, rotation_angle
+from weldopt.core.rotations import rotation_angle
 from weldopt.errors import InputError, Unreachable
-from weldopt.kinematics.ik_geometry import ArmGeometry, arm_geometry, closed_form_angles
+from weldopt.kinematics.ik_geometry import arm_geometry, closed_form_angles
 from weldopt.kinematics.ik_inputs import (
     LIMIT_TOL,
     KinematicModel,
@@ -42,7 +42,7 @@ from weldopt.kinematics.ik_inputs import (
     check_weights,
     to_flange,
 )
-from weldopt.kinematics.ik_scalar import solve_one
+from weldopt.kinematics.ik_scalar import FLOAT64, PACK_Q, pose_ok, scalar_inputs, solve_one
 from weldopt.kinematics.mdh import fk_mdh_columns
 from weldopt.kinematics.representatives import representatives
 
@@ -141,6 +141,40 @@ class IKSolutions:
     fk: Callable[[np.ndarray, str], np.ndarray] | None = field(
         default=None, repr=False, compare=False
     )
+
+    @classmethod
+    def _trusted(
+        cls,
+        q: np.ndarray,
+        branches: tuple[str, ...],
+        within_limits: np.ndarray,
+        wrist_singular: np.ndarray,
+        shoulder_singular: bool,
+        elbow_singular: bool,
+        wrist_at_shoulder: bool,
+        frame: str,
+        target: np.ndarray | None,
+        fk: Callable[[np.ndarray, str], np.ndarray] | None,
+    ) -> IKSolutions:
+        """The result from values already checked and frozen (the fields in their order).
+
+        What ``__init__`` does without its per-field frozen ``__setattr__`` calls, for the
+        single-pose solver (a few microseconds per call).
+        """
+        obj = object.__new__(cls)
+        obj.__dict__.update(
+            q=q,
+            branches=branches,
+            within_limits=within_limits,
+            wrist_singular=wrist_singular,
+            shoulder_singular=shoulder_singular,
+            elbow_singular=elbow_singular,
+            wrist_at_shoulder=wrist_at_shoulder,
+            frame=frame,
+            target=target,
+            fk=fk,
+        )
+        return obj
 
     @cached_property
     def _residuals(self) -> tuple[np.ndarray, np.ndarray]:
@@ -440,101 +474,62 @@ def solve_ik(
         InputError: ``T`` is not a ``(4, 4)`` rigid transform (non-orthonormal, NaN, ...),
             ``q_ref`` is malformed, the branch is unknown, or the table is not supported.
     """
-    try:
-        A = np.asarray(T, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"T is not a numeric array: {exc}") from None
-    if A.shape != (4, 4):
-        raise InputError(f"T must have shape (4, 4), got {A.shape}; use solve_ik_batch for stacks")
-    if q_ref is not None and np.shape(cast("npt.ArrayLike", q_ref)) != (6,):
-        raise InputError(
-            f"q_ref must have shape (6,), got {np.shape(cast('npt.ArrayLike', q_ref))}"
-        )
-    idx = None if branch is None else branch_index(branch)
-    frame = check_frame(frame)
-    geo, lo, hi = _scalar_inputs(robot)
-    vals = A.ravel().tolist()
-    if not _pose_ok(vals):
-        check_poses(A)  # words the error (and passes a pose whose entry sum overflowed)
-    if q_ref is None:
-        q_target = None
-        theta_ref = geo.theta_offset.tolist()
+    if type(T) is np.ndarray and T.dtype is FLOAT64 and T.shape == (4, 4):
+        A = T  # the common call: no conversion
     else:
-        ref = check_reference(q_ref, 1)
-        q_target = cast("np.ndarray", ref).tolist()
-        direction = geo.direction.tolist()
-        turned = any(d < 0.0 for d in direction)
+        try:
+            A = np.asarray(T, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"T is not a numeric array: {exc}") from None
+        if A.shape != (4, 4):
+            raise InputError(
+                f"T must have shape (4, 4), got {A.shape}; use solve_ik_batch for stacks"
+            )
+    idx = None if branch is None else branch_index(branch)
+    if frame != "flange":
+        frame = check_frame(frame)
+    geo, lo, hi, zero, theta_offset, direction, turned = scalar_inputs(robot)
+    vals = A.ravel().tolist()
+    if not pose_ok(vals):
+        check_poses(A)  # words the error (and passes a pose whose entry sum overflowed)
+    q_target: Sequence[float]
+    if q_ref is None:
+        q_target = zero
+        theta_ref = theta_offset
+    else:
+        if np.shape(cast("npt.ArrayLike", q_ref)) != (6,):
+            raise InputError(
+                f"q_ref must have shape (6,), got {np.shape(cast('npt.ArrayLike', q_ref))}"
+            )
+        ref = cast("np.ndarray", check_reference(q_ref, 1)).tolist()
         theta_ref = [
             (d * r if turned else r) + o
-            for d, r, o in zip(direction, q_target, geo.theta_offset.tolist(), strict=True)
+            for d, r, o in zip(direction, ref, theta_offset, strict=True)
         ]
-    A = A.copy()
-    flange = vals if frame == "flange" else to_flange(robot, A, frame).ravel().tolist()
-    q, _, within, wrist_singular, flags = solve_one(geo, flange, theta_ref, q_target, lo, hi)
-    if not flags["reachable"]:
-        d = float(flags["distance"])
-        message = _unreachable_message(robot, to_flange(robot, A, frame), d)
-        raise Unreachable(message, distance=d)
-    sol = IKSolutions(
-        q=readonly(np.array(q)),
-        branches=BRANCHES,
-        within_limits=readonly(np.array(within)),
-        wrist_singular=readonly(np.array(wrist_singular)),
-        shoulder_singular=bool(flags["shoulder_singular"]),
-        elbow_singular=bool(flags["elbow_singular"]),
-        wrist_at_shoulder=bool(flags["wrist_at_shoulder"]),
-        frame=frame,
-        target=readonly(A),
-        fk=robot.fk,
+        q_target = [min(max(r, a), b) for r, a, b in zip(ref, lo, hi, strict=True)]
+    target = A.copy()  # the caller may change T afterwards; the residuals read this copy
+    target.setflags(write=False)
+    flange = vals if frame == "flange" else to_flange(robot, target, frame).ravel().tolist()
+    q, within, wrist_singular, flags = solve_one(geo, flange, theta_ref, q_target, lo, hi)
+    reachable, distance, shoulder_singular, elbow_singular, wrist_at_shoulder = flags
+    if not reachable:
+        message = _unreachable_message(robot, to_flange(robot, target, frame), distance)
+        raise Unreachable(message, distance=distance)
+    # arrays over immutable bytes, so read-only without a copy; the masks share one
+    masks = np.frombuffer(bytes(within + wrist_singular), dtype=bool)
+    sol = IKSolutions._trusted(
+        np.frombuffer(PACK_Q(*q)).reshape(8, 6),
+        BRANCHES,
+        masks[:8],
+        masks[8:],
+        shoulder_singular,
+        elbow_singular,
+        wrist_at_shoulder,
+        frame,
+        target,
+        robot.fk,
     )
     return sol if idx is None else sol.select(idx)
-
-
-_SCALAR_INPUTS: dict[int, tuple[object, object, tuple[ArmGeometry, list[float], list[float]]]] = {}
-
-
-def _scalar_inputs(robot: KinematicModel) -> tuple[ArmGeometry, list[float], list[float]]:
-    """The arm's geometry and the limits with slack as floats [rad], kept per robot.
-
-    Kept while the robot's ``rows`` and ``limits`` are the same objects (the cache holds them,
-    so their ids are not reused); the geometry is recognised again otherwise.
-    """
-    rows, lim = robot.rows, robot.limits
-    hit = _SCALAR_INPUTS.get(id(robot))
-    if hit is not None and hit[0] is rows and hit[1] is lim:
-        return hit[2]
-    value = (
-        arm_geometry(rows),
-        (lim.position_lower - LIMIT_TOL).tolist(),
-        (lim.position_upper + LIMIT_TOL).tolist(),
-    )
-    if len(_SCALAR_INPUTS) > 64:
-        _SCALAR_INPUTS.clear()
-    _SCALAR_INPUTS[id(robot)] = (rows, lim, value)
-    return value
-
-
-def _pose_ok(v: list[float]) -> bool:
-    """The test of :func:`~weldopt.kinematics.ik_inputs.check_poses` for one pose, on floats.
-
-    ``v``: the 16 entries, row-major. False when any test fails (the caller then words the error
-    with ``check_poses``); a finite sum of the entries means finite entries.
-    """
-    if not math.isfinite(sum(v)):
-        return False
-    if abs(v[12]) + abs(v[13]) + abs(v[14]) + abs(v[15] - 1.0) > 1e-9:
-        return False
-    x0, y0, z0, _, x1, y1, z1, _, x2, y2, z2 = v[:11]  # columns x, y, z
-    err = max(
-        abs(x0 * x0 + x1 * x1 + x2 * x2 - 1.0),
-        abs(y0 * y0 + y1 * y1 + y2 * y2 - 1.0),
-        abs(z0 * z0 + z1 * z1 + z2 * z2 - 1.0),
-        abs(x0 * y0 + x1 * y1 + x2 * y2),
-        abs(x0 * z0 + x1 * z1 + x2 * z2),
-        abs(y0 * z0 + y1 * z1 + y2 * z2),
-        abs(x0 * (y1 * z2 - y2 * z1) + x1 * (y2 * z0 - y0 * z2) + x2 * (y0 * z1 - y1 * z0) - 1),
-    )
-    return err <= ROTATION_TOL
 
 
 def ik_nearest(
