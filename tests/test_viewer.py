@@ -174,12 +174,15 @@ def test_base_is_below_frame_0(robot):
     np.testing.assert_allclose(lo[:2], 0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("bent", [False, True], ids=["identity-tool", "bent-tool"])
+@pytest.mark.parametrize("bent", [False, True], ids=["short-tool", "bent-tool"])
 def test_torch_tip_is_the_tcp_and_the_nozzle_points_along_the_tool_axis(robot, rng, sample_q, bent):
     if bent:
         c, s = math.cos(0.4), math.sin(0.4)
         T_6_tcp = np.array([[c, 0, s, 0.06], [0, 1, 0, 0.0], [-s, 0, c, 0.25], [0, 0, 0, 1.0]])
-        robot = robot.with_tool(T_6_tcp)
+    else:  # a tool reaching 5 cm in front of the flange, less than the shortest drawn torch
+        T_6_tcp = np.eye(4)
+        T_6_tcp[2, 3] = 0.05
+    robot = robot.with_tool(T_6_tcp)
     visuals = {v.name: v for v in robot_visuals(robot)}
     nozzle, body = visuals["nozzle"], visuals["torch"]
     assert isinstance(nozzle.shape, Cone) and nozzle.shape.radius_tip < nozzle.shape.radius_base
@@ -193,10 +196,30 @@ def test_torch_tip_is_the_tcp_and_the_nozzle_points_along_the_tool_axis(robot, r
         np.testing.assert_allclose(b1, base, atol=1e-12)  # the body ends where the nozzle starts
         if bent:  # and starts at the flange
             np.testing.assert_allclose(b0, robot.fk(q, "flange")[:3, 3], atol=1e-12)
-        else:  # identity tool: a short torch behind the TCP, along -z6
+        else:  # short tool: a torch of the shortest drawn length behind the TCP, along -z_tcp
             np.testing.assert_allclose(
                 b0, T_tcp[:3, 3] - DEFAULT_STYLE.torch_length * T_tcp[:3, 2], atol=1e-12
             )
+
+
+def test_a_robot_without_a_tool_gets_a_stand_in_cone_and_the_flange_axes(robot, rng, sample_q):
+    assert np.array_equal(robot.T_6_tcp, np.eye(4))  # simsys6, the course's arm: no tool
+    visuals = {v.name: v for v in robot_visuals(robot)}
+    assert "torch" not in visuals and "nozzle" not in visuals  # no torch is pretended
+    cone = visuals["tool_standin"]
+    assert isinstance(cone.shape, Cone) and cone.shape.radius_tip == 0.0 and cone.opacity < 1.0
+    assert all(visuals[f"flange_{a}"].frame == "link6" for a in "xyz")
+    for q in sample_q(robot, rng, 10):
+        frames = frame_poses(robot, q)
+        T_0_6 = robot.fk(q)  # Pinocchio, independent of the scene's MDH product
+        base, tip = _ends(cone, frames)
+        np.testing.assert_allclose(tip, T_0_6[:3, 3], atol=1e-12)  # the tip is the flange
+        np.testing.assert_allclose((tip - base) / cone.shape.length, T_0_6[:3, 2], atol=1e-12)
+        for i, a in enumerate("xyz"):  # each axis from the flange origin along x6, y6, z6
+            axis = visuals[f"flange_{a}"]
+            start, end = _ends(axis, frames)
+            np.testing.assert_allclose(start, T_0_6[:3, 3], atol=1e-12)
+            np.testing.assert_allclose((end - start) / axis.shape.length, T_0_6[:3, i], atol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -492,7 +515,41 @@ def test_cli_view_html_of_the_planned_bundled_example(tmp_path, capsys):
         for c in _commands(out.read_text())
         if c["type"] == "set_object"
     }
-    assert {"plate", "seam", "path", "nozzle", "torch", "base", "link3", "link4"} <= kinds
+    assert {"plate", "seam", "path", "base", "link3", "link4"} <= kinds
+    # the course's arm has no tool: the stand-in and the flange axes, no torch
+    assert {"tool_standin", "flange_x", "flange_y", "flange_z"} <= kinds
+    assert not {"torch", "nozzle"} & kinds
+
+
+def test_the_stand_in_nodes_of_the_page_sit_at_the_flange_given_by_fk(scene_html, traj):
+    """The page's own numbers: link6's last animation frame times each node's transform."""
+    import pinocchio as pin
+
+    robot = load_task().robot
+    cmds = _commands(scene_html)
+    node = {  # meshcat matrices are column-major
+        c["path"].rsplit("/", 1)[-1]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in cmds
+        if c["type"] == "set_transform" and c["path"].startswith("/meshcat/weldopt/link6/")
+    }
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}["/meshcat/weldopt/link6"]
+    tracks = {t["name"]: t["keys"][-1]["value"] for t in clip["tracks"]}
+    x, y, z, w = tracks[".quaternion"]
+    T_link6 = np.eye(4)
+    T_link6[:3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    T_link6[:3, 3] = tracks[".position"]
+    T_0_6 = robot.fk(traj.q[-1])  # the last frame is the trajectory's final sample
+    R, p = T_0_6[:3, :3], T_0_6[:3, 3]
+    style = DEFAULT_STYLE
+    # meshcat's cylinders and cones have their axis along local y, the cone's tip at +y
+    T = T_link6 @ node["tool_standin"]
+    np.testing.assert_allclose(T[:3, 1], R[:, 2], atol=1e-9)
+    np.testing.assert_allclose(T[:3, 3] + T[:3, 1] * style.standin_length / 2, p, atol=1e-9)
+    for i, a in enumerate("xyz"):
+        T = T_link6 @ node[f"flange_{a}"]
+        np.testing.assert_allclose(abs(T[:3, 1] @ R[:, i]), 1.0, atol=1e-9)
+        np.testing.assert_allclose(T[:3, 3], p + R[:, i] * style.flange_axis_length / 2, atol=1e-9)
 
 
 @pytest.mark.parametrize("case", ["missing", "failed", "no-task"])

@@ -189,7 +189,7 @@ def test_a_task_without_cell_keys_gets_no_cell_nodes(tmp_path):
             viewer.add_closest(_hold_home(task), {"robot_part": "torch", "body": "x", "t_s": 0})
     paths = {c["path"] for c in cmds}
     assert not any("robot_base" in p or "/cell" in p or "closest" in p for p in paths)
-    assert "/meshcat/weldopt/link6/torch" in paths
+    assert "/meshcat/weldopt/link6/tool_standin" in paths  # the course arm: no tool
 
 
 def _hold_home(task):

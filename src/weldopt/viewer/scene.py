@@ -25,9 +25,14 @@ Robot geometry, generated from the DH table only:
 - a **joint housing** cylinder on each joint axis ``z_i`` at ``o_i``;
 - a **base** pedestal below frame 0, and a **torch** whose tip is the TCP: a nozzle along the tool
   axis ``z_tcp`` ending at the TCP, and a body from the flange to the nozzle; when the tool
-  reaches less than ``torch_length`` in front of the flange (the identity tool of the course
-  included), the body is instead ``torch_length`` long behind the TCP along ``-z_tcp``.
+  reaches less than ``torch_length`` in front of the flange, the body is instead
+  ``torch_length`` long behind the TCP along ``-z_tcp``;
+- for a robot **without a tool** (``T_6_tcp`` the identity, the course's arm: the seam is given
+  for the flange), no torch but a stand-in that says so: a short translucent cone along ``z6``
+  whose tip is the flange origin (the TCP), and the flange frame's axes (x red, y green,
+  z blue).
 
+The shapes and :class:`Visual` are defined in :mod:`weldopt.viewer.shapes` and re-exported here.
 Shapes are centred on their own frame; cylinders and cones have their axis along local ``z``.
 """
 
@@ -43,6 +48,17 @@ import numpy as np
 from weldopt.core.workpiece import plate_rotation
 from weldopt.errors import InputError
 from weldopt.kinematics.mdh import fk_mdh_frames, mdh_transform
+from weldopt.viewer.shapes import (
+    FRAMES,
+    Box,
+    Cone,
+    Cylinder,
+    Mesh,
+    Polyline,
+    Shape,
+    Sphere,
+    Visual,
+)
 
 if TYPE_CHECKING:
     from weldopt.core.workpiece import Workpiece
@@ -62,6 +78,7 @@ __all__ = [
     "DEFAULT_STYLE",
     "FRAMES",
     "robot_visuals",
+    "flange_standin",
     "plate_visual",
     "seam_visual",
     "path_visual",
@@ -72,129 +89,6 @@ __all__ = [
     "body_visuals",
     "closest_points",
 ]
-
-FRAMES = ("world", "link1", "link2", "link3", "link4", "link5", "link6", "workpiece", "cell")
-"""Frames a visual can be attached to (see the module docstring)."""
-
-
-# ----------------------------------------------------------------------------- shapes
-@dataclass(frozen=True)
-class Box:
-    """A box centred on its frame.
-
-    Attributes:
-        size: ``(3,)`` edge lengths along local x, y, z [m].
-    """
-
-    size: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Cylinder:
-    """A cylinder centred on its frame, axis along local z.
-
-    Attributes:
-        radius: [m].
-        length: Length along z [m]; it spans ``z in [-length/2, length/2]``.
-    """
-
-    radius: float
-    length: float
-
-
-@dataclass(frozen=True)
-class Cone:
-    """A truncated cone centred on its frame, axis along local z.
-
-    Attributes:
-        radius_base: Radius at ``z = -length/2`` [m].
-        radius_tip: Radius at ``z = +length/2`` [m] (0 for a sharp cone).
-        length: Length along z [m].
-    """
-
-    radius_base: float
-    radius_tip: float
-    length: float
-
-
-@dataclass(frozen=True)
-class Sphere:
-    """A sphere centred on its frame.
-
-    Attributes:
-        radius: [m].
-    """
-
-    radius: float
-
-
-@dataclass(frozen=True)
-class Mesh:
-    """A triangle mesh in its frame.
-
-    Attributes:
-        vertices: ``(V, 3)`` [m].
-        faces: ``(F, 3)`` vertex indices.
-    """
-
-    vertices: np.ndarray
-    faces: np.ndarray
-
-
-@dataclass(frozen=True)
-class Polyline:
-    """A line through points given in the visual's frame, drawn as a thin tube.
-
-    Attributes:
-        points: ``(N, 3)`` vertices [m], ``N >= 2``.
-        radius: Tube radius [m]; 0 draws a 1-pixel line.
-    """
-
-    points: np.ndarray
-    radius: float
-
-    def __post_init__(self) -> None:
-        p = np.array(self.points, dtype=float)
-        if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
-            raise InputError(f"a polyline needs (N >= 2, 3) finite points [m], got shape {p.shape}")
-        p.setflags(write=False)
-        object.__setattr__(self, "points", p)
-
-
-Shape = Box | Cylinder | Cone | Sphere | Mesh | Polyline
-"""Any drawable shape."""
-
-
-@dataclass(frozen=True)
-class Visual:
-    """One drawn object: a shape rigidly attached to a frame.
-
-    Attributes:
-        name: Unique name (also the last element of its viewer path).
-        frame: The frame it is attached to, one of :data:`FRAMES`.
-        pose: ``(4, 4)`` pose of the shape in that frame, ``T_frame_visual``.
-        shape: The shape.
-        color: ``0xRRGGBB``.
-        opacity: 1 for opaque.
-    """
-
-    name: str
-    frame: str
-    pose: np.ndarray
-    shape: Shape
-    color: int
-    opacity: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.frame not in FRAMES:
-            raise InputError(
-                f"visual {self.name!r}: unknown frame {self.frame!r}; choose one of {FRAMES}"
-            )
-        T = np.array(self.pose, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-            raise InputError(f"visual {self.name!r}: pose must be a finite (4, 4) array")
-        T.setflags(write=False)
-        object.__setattr__(self, "pose", T)
 
 
 # ----------------------------------------------------------------------------- style
@@ -215,6 +109,14 @@ class SceneStyle:
         torch_radius: Radius of the torch body [m].
         nozzle_length: Length of the nozzle, ending at the TCP [m].
         nozzle_tip_radius: Radius of the nozzle at the TCP [m].
+        standin_length: Length of the cone drawn for a robot without a tool, ending at the
+            flange [m].
+        standin_radius: Base radius of that cone [m].
+        standin_color: Its colour.
+        standin_opacity: Its opacity (translucent: it is not a torch).
+        flange_axis_length: Length of the flange frame's axes drawn without a tool [m].
+        flange_axis_radius: Their radius [m].
+        flange_axis_colors: Colours of the x, y and z axes.
         seam_radius: Radius of the seam tube [m].
         path_radius: Radius of the planned-TCP-path tube [m] (thinner than the seam: where the
             path follows the seam it disappears inside it).
@@ -240,6 +142,13 @@ class SceneStyle:
     torch_radius: float = 0.016
     nozzle_length: float = 0.04
     nozzle_tip_radius: float = 0.007
+    standin_length: float = 0.13
+    standin_radius: float = 0.022
+    standin_color: int = 0xF2C230
+    standin_opacity: float = 0.6
+    flange_axis_length: float = 0.12
+    flange_axis_radius: float = 0.004
+    flange_axis_colors: tuple[int, int, int] = (0xFF2A2A, 0x22C33A, 0x2F6BFF)
     seam_radius: float = 0.004
     path_radius: float = 0.0025
     robot_color: int = 0xE8751A
@@ -298,7 +207,8 @@ def robot_visuals(robot: Robot, style: SceneStyle = DEFAULT_STYLE) -> tuple[Visu
         Visuals named ``base``, ``link{i}`` (between the origins of frames ``i-1`` and ``i``,
         attached to frame ``i-1``; only where they are apart), ``joint{i}`` (the housing of
         joint ``i`` on ``z_i``, attached to ``link{i}``), ``torch`` and ``nozzle`` (attached
-        to ``link6``).
+        to ``link6``); for a robot without a tool (``T_6_tcp`` the identity) ``tool_standin``
+        and ``flange_x``, ``flange_y``, ``flange_z`` instead (see :func:`flange_standin`).
     """
     out: list[Visual] = []
     s = style
@@ -343,8 +253,55 @@ def robot_visuals(robot: Robot, style: SceneStyle = DEFAULT_STYLE) -> tuple[Visu
     return tuple(out)
 
 
+def flange_standin(style: SceneStyle = DEFAULT_STYLE) -> list[Visual]:
+    """What is drawn at the flange of a robot without a tool, attached to ``link6`` (frame 6).
+
+    The course gives the seam for ``T_0_6``: the TCP is the flange, and no torch is known. So
+    no torch is drawn, but a stand-in that is visibly not one: ``tool_standin``, a translucent
+    cone of ``standin_length`` along ``z6`` whose tip is the flange origin, and the flange
+    frame's axes ``flange_x``, ``flange_y``, ``flange_z``, cylinders of ``flange_axis_length``
+    from the flange origin along ``x6``, ``y6``, ``z6``.
+
+    Args:
+        style: Sizes and colours.
+
+    Returns:
+        The four visuals.
+    """
+    s = style
+    L = s.standin_length
+    out = [
+        Visual(
+            "tool_standin",
+            "link6",
+            _pose(np.eye(3), [0.0, 0.0, -L / 2.0]),  # tip (radius 0) at z = 0, the flange
+            Cone(s.standin_radius, 0.0, L),
+            s.standin_color,
+            s.standin_opacity,
+        )
+    ]
+    for axis, color in zip("xyz", s.flange_axis_colors, strict=True):
+        e = np.eye(3)["xyz".index(axis)]
+        T, _ = _segment_pose(np.zeros(3), e * s.flange_axis_length)
+        out.append(
+            Visual(
+                f"flange_{axis}",
+                "link6",
+                T,
+                Cylinder(s.flange_axis_radius, s.flange_axis_length),
+                color,
+            )
+        )
+    return out
+
+
 def _torch_visuals(T_6_tcp: np.ndarray, s: SceneStyle) -> list[Visual]:
-    """Nozzle ending at the TCP along ``z_tcp``; body from the flange (or from behind the TCP)."""
+    """Nozzle ending at the TCP along ``z_tcp``; body from the flange (or from behind the TCP).
+
+    Without a tool (the identity), the stand-in of :func:`flange_standin` instead.
+    """
+    if np.abs(T_6_tcp - np.eye(4)).max() <= 1e-12:
+        return flange_standin(s)
     p_tip = T_6_tcp[:3, 3]
     z_tcp = T_6_tcp[:3, 2]
     R_noz = T_6_tcp[:3, :3]
