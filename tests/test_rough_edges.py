@@ -1,5 +1,6 @@
 """The rough edges of issue 17: CSV writer and output rate, bundled examples by name, the
-``--all-branches`` ranking, the reach message, degree files, ``jacobian-check --q``."""
+``--all-branches`` ranking, the reach message and the millimetre hint (also on the ceilings a
+seam typed in millimetres meets first), degree files, ``jacobian-check --q``."""
 
 from __future__ import annotations
 
@@ -187,6 +188,58 @@ def test_ik_cli_hints_at_millimetres(capsys):
     assert "beyond the outer reach" in err and "did you mean mm? weldopt takes metres" in err
     assert main(["ik", "--xyz", "1.5", "0", "0.5"]) == 1
     assert "mm?" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "step, field",
+    [("0.002", "seam.step"), ("0.01", "seam.speed")],
+    ids=["sample-ceiling", "trajectory-ceiling"],
+)
+def test_a_long_seam_typed_in_mm_hits_a_ceiling_that_gives_the_mm_hint(
+    tmp_path, capsys, step, field
+):
+    # 550 mm in front, 100 mm long, typed as metres: a 100 m seam, refused by a ceiling
+    # (50,001 samples at 2 mm; at 1 cm, a weld of 10,000 s) before any reach is checked
+    task = _far_task(tmp_path, "[[550, -50, 100], [550, 50, 100]]")
+    text = task.read_text()
+    assert "step = 0.002" in text
+    task.write_text(text.replace("step = 0.002", f"step = {step}"))
+    out = tmp_path / "out"
+    assert main(["plan", str(task), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"field '{field}'" in err and "more than the ceiling" in err
+    # the seam read as millimetres, by hand: [0.55, -0.05, 0.1] m
+    assert "(did you mean mm? weldopt takes metres: [0.55, -0.05, 0.1] m is within reach)" in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_job_seam_typed_in_mm_gets_the_hint_on_the_sample_ceiling(tmp_path, capsys):
+    text = example_path("job_shelf.toml").read_text()
+    metres = "points = [[0.8, -0.15, 0.0], [0.8, 0.15, 0.0]]"
+    assert metres in text
+    task = tmp_path / "job.toml"
+    task.write_text(
+        text.replace(metres, "points = [[800, -150, 0], [800, 150, 0]]").replace(
+            'robot = "simsys6"', f'robot = "{_robot_file()}"'
+        )
+    )
+    out = tmp_path / "out"
+    assert main(["plan", str(task), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "field 'seam[0].step'" in err and "MAX_SAMPLES_PER_SEAM" in err
+    assert "(did you mean mm? weldopt takes metres: [0.8, -0.15, 0] m is within reach)" in err
+    assert not out.exists()
+
+
+def test_a_ceiling_on_a_seam_in_metres_gets_no_mm_hint(tmp_path, capsys):
+    task = _far_task(tmp_path, "[[0.6, -0.2, 0.1], [0.6, 0.2, 0.1]]")
+    task.write_text(task.read_text().replace("step = 0.002", "step = 0.000001"))
+    out = tmp_path / "out"
+    assert main(["plan", str(task), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "MAX_SAMPLES_PER_SEAM" in err and "mm?" not in err
+    assert not out.exists()
 
 
 # ------------------------------------------------------------------ degrees

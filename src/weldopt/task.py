@@ -6,6 +6,7 @@ rejected; each error is a :class:`~weldopt.errors.TaskFileError` naming the file
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,7 +22,7 @@ from weldopt.core.seam import Arc, Line, Seam, SeamSamples, discretize, sample_c
 from weldopt.core.torch_angles import MAX_TORCH_ANGLE_DEG, TorchAngles
 from weldopt.core.weave import WEAVE_PATTERNS, Weave, weave_samples
 from weldopt.core.workpiece import MOTION_KINDS, PlaneMotion, Workpiece
-from weldopt.errors import InputError, RobotFileError, TaskFileError
+from weldopt.errors import InputError, RobotFileError, TaskFileError, WeldoptError
 from weldopt.export.options import ExportOptions
 from weldopt.kinematics.robot import Robot
 from weldopt.kinematics.robot_file import load_robot, read_tool
@@ -182,7 +183,14 @@ def task_from_data(data: dict, path: Path) -> Task:
     if is_job(data):  # [cell], [[obstacle]], [[seam]], [sequence], [tool].collision
         tool = top.sub("tool", default=None)
         wp_t = top.sub("workpiece", default=None)
-        job, workpiece = read_job(top, path, _seam_table, tool, wp_t, _workpiece)
+        job, workpiece = read_job(
+            top,
+            path,
+            lambda t: _seam_table(t, lambda: _tooled(robot, top)),
+            tool,
+            wp_t,
+            _workpiece,
+        )
         first = job.seams[0]
         seam, R, speed, step = first.seam, first.orientation, first.speed, first.step
         if tool is not None:
@@ -203,7 +211,7 @@ def task_from_data(data: dict, path: Path) -> Task:
         speed = _speed(seam_t)
         step = seam_t.number("step", positive=True)
         weave = _weave(seam_t.sub("weave", default=None), speed, step)
-        _check_sample_count(seam_t, seam, step)
+        _check_sample_count(seam_t, seam, step, lambda: _mm_hint(_tooled(robot, top), seam, R))
         seam_t.finish()
         tool = top.sub("tool", default=None)
         if tool is not None:
@@ -238,7 +246,13 @@ def task_from_data(data: dict, path: Path) -> Task:
     simulation = _simulation(top.sub("simulation", default=None))
     export = _export(top.sub("export", default=None))
     top.finish()
-    _check_durations(path, seam.length, speed, timing, top, simulation)
+    try:
+        _check_durations(path, seam.length, speed, timing, top, simulation)
+    except TaskFileError as exc:  # a seam typed in mm is 1000 times too long: say so here too
+        hint = _mm_hint(robot, seam, R)
+        if not hint:
+            raise
+        raise TaskFileError(exc.path, exc.field, f"{exc.reason}{hint}") from None
     return Task(
         path=path,
         robot=robot,
@@ -260,20 +274,74 @@ def task_from_data(data: dict, path: Path) -> Task:
     )
 
 
-def _check_sample_count(seam_t: Table, seam: Seam, step: float) -> None:
-    """Refuse a step that asks for more than MAX_SAMPLES_PER_SEAM samples (before sampling)."""
+def _check_sample_count(
+    seam_t: Table, seam: Seam, step: float, hint: Callable[[], str] | None = None
+) -> None:
+    """Refuse a step that asks for more than MAX_SAMPLES_PER_SEAM samples (before sampling).
+
+    ``hint`` words the millimetre hint (:func:`_mm_hint`), asked for only when refusing.
+    """
     n = sample_count(seam, step)
     if n > ceilings.MAX_SAMPLES_PER_SEAM:
         raise seam_t.fail(
             "step",
             f"a step of {step:g} m on the {seam.length:.6g} m seam asks for {count_text(n)} samples, "
             f"more than the ceiling of {ceilings.MAX_SAMPLES_PER_SEAM:,} (MAX_SAMPLES_PER_SEAM); "
-            f"use step >= {smallest_step(seam):.2g} m",
+            f"use step >= {smallest_step(seam):.2g} m{hint() if hint else ''}",
         )
 
 
-def _seam_table(seam_t: Table) -> tuple[Seam, np.ndarray, float, float]:
-    """One seam table: geometry, orientation, speed, step (the table is finished)."""
+def _tooled(robot: Robot, top: Table) -> Robot:
+    """The task's robot with its ``[tool]`` (as is when the table is missing or malformed).
+
+    For the millimetre hint of an error raised before the tool is read: a malformed tool is
+    reported on its own once the other errors are fixed.
+    """
+    tool = top.data.get("tool")
+    if not isinstance(tool, dict):
+        return robot
+    try:
+        return robot.with_tool(read_tool(Table(tool, top.path, "tool", TaskFileError)))
+    except WeldoptError:
+        return robot
+
+
+def _mm_hint(robot: Robot, seam: Seam, R: np.ndarray | None) -> str:
+    """The millimetre hint of a seam refused by a ceiling, or ``""``.
+
+    Given when the waypoints look like millimetres typed as metres: every waypoint divided by
+    1000 is reachable by the closed form, in the seam's orientation ``R`` (``R_0_tcp``; without
+    one, torch angles, an orientation is not known yet and the hint needs the position within
+    the outer reach of the wrist centre plus the tool's length).
+    """
+    from weldopt.core.units import seam_mm_hint
+    from weldopt.kinematics.ik_geometry import arm_geometry
+
+    def reachable(p: np.ndarray) -> bool:
+        try:
+            if R is None:
+                geo = arm_geometry(robot.rows)
+                d = float(np.linalg.norm(p - (0.0, 0.0, geo.r1)))
+                return d <= geo.l1 + geo.l2 + abs(geo.r6) + float(
+                    np.linalg.norm(robot.T_6_tcp[:3, 3])
+                )
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = R, p
+            robot.ik(T, frame="tcp")
+        except WeldoptError:  # Unreachable, or not an OPW arm: no hint
+            return False
+        return True
+
+    return seam_mm_hint(seam.waypoints, reachable)
+
+
+def _seam_table(
+    seam_t: Table, robot: Callable[[], Robot] | None = None
+) -> tuple[Seam, np.ndarray, float, float]:
+    """One seam table: geometry, orientation, speed, step (the table is finished).
+
+    ``robot`` gives the robot (with its tool) for the millimetre hint of the sample ceiling.
+    """
     seam = _seam(seam_t)
     R = seam_t.array("orientation", (3, 3))
     try:
@@ -282,7 +350,9 @@ def _seam_table(seam_t: Table) -> tuple[Seam, np.ndarray, float, float]:
         raise seam_t.fail("orientation", str(exc)) from None
     speed = _speed(seam_t)
     step = seam_t.number("step", positive=True)
-    _check_sample_count(seam_t, seam, step)
+    _check_sample_count(
+        seam_t, seam, step, None if robot is None else lambda: _mm_hint(robot(), seam, R)
+    )
     seam_t.finish()
     return seam, R, speed, step
 

@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["MM_HINT", "mm_hint"]
+__all__ = ["MM_HINT", "mm_hint", "seam_mm_hint"]
 
 MM_HINT = "did you mean mm? weldopt takes metres"
 """The hint for a position that looks like millimetres typed as metres."""
@@ -32,3 +32,24 @@ def mm_hint(p: object, reachable: Callable[[np.ndarray], bool]) -> str:
         return ""
     shown = ", ".join(f"{v:.6g}" for v in scaled)
     return f" ({MM_HINT}: [{shown}] m is within reach)"
+
+
+def seam_mm_hint(waypoints: object, reachable: Callable[[np.ndarray], bool]) -> str:
+    """The hint of :func:`mm_hint` for a whole seam: every waypoint read as millimetres reachable.
+
+    For the errors a seam typed in millimetres meets before any reach is checked (a seam at
+    550 m is 1000 times too long, so it hits the sample ceilings first).
+
+    Args:
+        waypoints: ``(n, 3)`` the seam's waypoints as given [m].
+        reachable: Whether a position [m] is within the robot's reach.
+
+    Returns:
+        :func:`mm_hint` of the waypoint farthest from the base axes, or ``""`` when some waypoint
+        divided by 1000 is out of reach (or the seam is within 2 m of the base).
+    """
+    pts = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+    if not np.all(np.isfinite(pts)):
+        return ""
+    far = pts[int(np.argmax(np.abs(pts).max(axis=1)))]
+    return mm_hint(far, lambda _: all(reachable(p / 1000.0) for p in pts))
