@@ -162,7 +162,7 @@ def course_ik_math(T, lo, hi, l1=0.5, l2=0.4):
     for branch in out:
         row, inside = [], True
         for x, low, high in zip(branch, lo, hi, strict=True):
-            o = x - _TWO_PI * round(x / _TWO_PI)  # nearest 0
+            o = math.remainder(x, _TWO_PI)  # the representative nearest 0
             if not low <= o <= high:  # one period towards the range, if that is nearer it
                 s = o - _TWO_PI if o > high else o + _TWO_PI
                 if max(s - high, low - s) < max(o - high, low - o):

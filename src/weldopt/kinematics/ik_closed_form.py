@@ -42,7 +42,14 @@ from weldopt.kinematics.ik_inputs import (
     check_weights,
     to_flange,
 )
-from weldopt.kinematics.ik_scalar import FLOAT64, PACK_Q, pose_ok, scalar_inputs, solve_one
+from weldopt.kinematics.ik_scalar import (
+    FLOAT64,
+    PACK_Q,
+    PACK_T,
+    pose_ok,
+    scalar_inputs,
+    solve_one,
+)
 from weldopt.kinematics.mdh import fk_mdh_columns
 from weldopt.kinematics.representatives import representatives
 
@@ -507,8 +514,8 @@ def solve_ik(
             for d, r, o in zip(direction, ref, theta_offset, strict=True)
         ]
         q_target = [min(max(r, a), b) for r, a, b in zip(ref, lo, hi, strict=True)]
-    target = A.copy()  # the caller may change T afterwards; the residuals read this copy
-    target.setflags(write=False)
+    # a read-only copy over bytes (the caller may change T afterwards; the residuals read this)
+    target = np.frombuffer(PACK_T(*vals)).reshape(4, 4)
     flange = vals if frame == "flange" else to_flange(robot, target, frame).ravel().tolist()
     q, within, wrist_singular, flags = solve_one(geo, flange, theta_ref, q_target, lo, hi)
     reachable, distance, shoulder_singular, elbow_singular, wrist_at_shoulder = flags

@@ -29,7 +29,7 @@ from weldopt.kinematics.ik_geometry import (
 )
 from weldopt.kinematics.ik_inputs import LIMIT_TOL, KinematicModel
 
-__all__ = ["solve_one", "scalar_inputs", "pose_ok", "FLOAT64", "PACK_Q"]
+__all__ = ["solve_one", "scalar_inputs", "pose_ok", "FLOAT64", "PACK_Q", "PACK_T"]
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -230,8 +230,10 @@ def solve_one(
     B10, B12 = s2 * R20, s2 * R22
     ms2 = -s2
     ms5 = -s5
-    ns4 = n * s4
+    ms4 = -s4
     mns4 = -n * s4
+    k10 = s4 * ms2  # N10 = s4 M20, M20 = -s2 (c1 R10 - s1 R00)
+    k12 = n * s4 * ms2  # N12 = n s4 M22
     # ---- representatives: nearest the clipped reference, within the limits
     t0, t1_, t2, t3, t4, t5 = target
     lo0, lo1, lo2, lo3, lo4, lo5 = lo
@@ -240,12 +242,14 @@ def solve_one(
     e0, e1, e2, e3, e4, e5 = direction
     i2p = _INV_TWO_PI
     q1_of_shoulder = []
+    out_q1 = []  # 3 when q1 is out of the limits (both rows of the shoulder), else 0
     for x in th1:
         if mapped:
             x = (x - o0) * e0
-        q1_of_shoulder.append(
-            x if -0.5 <= (x - t0) * i2p <= 0.5 and lo0 <= x <= hi0 else _rep(x, t0, lo0, hi0)
-        )
+        if not (-0.5 <= (x - t0) * i2p <= 0.5 and lo0 <= x <= hi0):
+            x = _rep(x, t0, lo0, hi0)
+        q1_of_shoulder.append(x)
+        out_q1.append(0 if lo0 <= x <= hi0 else 3)
     q: list[float] = []
     within: list[bool] = []
     wrist_singular: list[bool] = []
@@ -278,15 +282,13 @@ def solve_one(
         c1r, s1r = c1[sh], s1[sh]
         A00 = c1r * R00 + s1r * R10
         A02 = c1r * R02 + s1r * R12
-        M00 = c23 * A00 + s23 * B10
-        M02 = c23 * A02 + s23 * B12
-        M10 = -s23 * A00 + c23 * B10
-        M12 = -s23 * A02 + c23 * B12
-        M20 = ms2 * (c1r * R10 - s1r * R00)
-        M22 = ms2 * (c1r * R12 - s1r * R02)
-        N00, N02 = M00, n * M02
-        N10, N12 = s4 * M20, ns4 * M22
-        N20, N22 = -s4 * M10, mns4 * M12
+        # N = rotX(alpha4)^T M (rotX(pi)): M's rows times signs (+-1: exact, folded)
+        N00 = c23 * A00 + s23 * B10
+        N02 = n * (c23 * A02 + s23 * B12)
+        N10 = k10 * (c1r * R10 - s1r * R00)
+        N12 = k12 * (c1r * R12 - s1r * R02)
+        N20 = ms4 * (-s23 * A00 + c23 * B10)
+        N22 = mns4 * (-s23 * A02 + c23 * B12)
         S = math.sqrt(N02 * N02 + N12 * N12)
         wrist = S < WRIST_TOL
         # ---- wrist: theta5 >= 0 (noflip) and the flip
@@ -320,53 +322,74 @@ def solve_one(
             th2, th3 = (th2 - o1) * e1, (th3 - o2) * e2
             th4, th5, th6 = (th4 - o3) * e3, (th5 - o4) * e4, (th6 - o5) * e5
             f4, f5, f6 = (f4 - o3) * e3, (f5 - o4) * e4, (f6 - o5) * e5
-        # the value itself when it is nearest the target and within the limits, else _rep
-        q2 = (
-            th2
-            if -0.5 <= (th2 - t1_) * i2p <= 0.5 and lo1 <= th2 <= hi1
-            else _rep(th2, t1_, lo1, hi1)
-        )
-        q3 = (
-            th3
-            if -0.5 <= (th3 - t2) * i2p <= 0.5 and lo2 <= th3 <= hi2
-            else _rep(th3, t2, lo2, hi2)
-        )
-        a4_ = (
-            th4
-            if -0.5 <= (th4 - t3) * i2p <= 0.5 and lo3 <= th4 <= hi3
-            else _rep(th4, t3, lo3, hi3)
-        )
-        a5 = (
-            th5
-            if -0.5 <= (th5 - t4) * i2p <= 0.5 and lo4 <= th5 <= hi4
-            else _rep(th5, t4, lo4, hi4)
-        )
-        a6 = (
-            th6
-            if -0.5 <= (th6 - t5) * i2p <= 0.5 and lo5 <= th6 <= hi5
-            else _rep(th6, t5, lo5, hi5)
-        )
-        k = (f4 - t3) * i2p  # the flip is often one period above the target
+        # Each value itself when it is nearest the target and within the limits (the common
+        # case), else _rep; out of the limits (a bit of ``out``: 1 the noflip row, 2 the flip
+        # row) only where _rep was needed. The flip is often one period above the target.
+        out = out_q1[sh]
+        k = (th2 - t1_) * i2p
+        if -0.5 <= k <= 0.5 and lo1 <= th2 <= hi1:
+            q2 = th2
+        else:
+            q2 = _rep(th2, t1_, lo1, hi1)
+            if not lo1 <= q2 <= hi1:
+                out |= 3
+        k = (th3 - t2) * i2p
+        if -0.5 <= k <= 0.5 and lo2 <= th3 <= hi2:
+            q3 = th3
+        else:
+            q3 = _rep(th3, t2, lo2, hi2)
+            if not lo2 <= q3 <= hi2:
+                out |= 3
+        k = (th4 - t3) * i2p
+        if -0.5 <= k <= 0.5 and lo3 <= th4 <= hi3:
+            a4_ = th4
+        else:
+            a4_ = _rep(th4, t3, lo3, hi3)
+            if not lo3 <= a4_ <= hi3:
+                out |= 1
+        k = (th5 - t4) * i2p
+        if -0.5 <= k <= 0.5 and lo4 <= th5 <= hi4:
+            a5 = th5
+        else:
+            a5 = _rep(th5, t4, lo4, hi4)
+            if not lo4 <= a5 <= hi4:
+                out |= 1
+        k = (th6 - t5) * i2p
+        if -0.5 <= k <= 0.5 and lo5 <= th6 <= hi5:
+            a6 = th6
+        else:
+            a6 = _rep(th6, t5, lo5, hi5)
+            if not lo5 <= a6 <= hi5:
+                out |= 1
+        k = (f4 - t3) * i2p
         if -0.5 <= k <= 0.5 and lo3 <= f4 <= hi3:
             b4_ = f4
         elif 0.5 < k < 1.5 and lo3 <= f4 - _TWO_PI <= hi3:
             b4_ = f4 - _TWO_PI
         else:
             b4_ = _rep(f4, t3, lo3, hi3)
-        b5 = f5 if -0.5 <= (f5 - t4) * i2p <= 0.5 and lo4 <= f5 <= hi4 else _rep(f5, t4, lo4, hi4)
-        k = (f6 - t5) * i2p  # the flip is often one period above the target
+            if not lo3 <= b4_ <= hi3:
+                out |= 2
+        k = (f5 - t4) * i2p
+        if -0.5 <= k <= 0.5 and lo4 <= f5 <= hi4:
+            b5 = f5
+        else:
+            b5 = _rep(f5, t4, lo4, hi4)
+            if not lo4 <= b5 <= hi4:
+                out |= 2
+        k = (f6 - t5) * i2p
         if -0.5 <= k <= 0.5 and lo5 <= f6 <= hi5:
             b6 = f6
         elif 0.5 < k < 1.5 and lo5 <= f6 - _TWO_PI <= hi5:
             b6 = f6 - _TWO_PI
         else:
             b6 = _rep(f6, t5, lo5, hi5)
+            if not lo5 <= b6 <= hi5:
+                out |= 2
         s = q1 + q2 + q3 + a4_ + a5 + a6 + b4_ + b5 + b6
         if reach and s - s == 0.0:  # all finite (NaN and inf propagate to both wrist rows)
-            arm_in = lo0 <= q1 <= hi0 and lo1 <= q2 <= hi1 and lo2 <= q3 <= hi2
             q += (q1, q2, q3, a4_, a5, a6, q1, q2, q3, b4_, b5, b6)
-            within.append(arm_in and lo3 <= a4_ <= hi3 and lo4 <= a5 <= hi4 and lo5 <= a6 <= hi5)
-            within.append(arm_in and lo3 <= b4_ <= hi3 and lo4 <= b5 <= hi4 and lo5 <= b6 <= hi5)
+            within += (not out & 1, not out & 2)
             wrist_singular += (wrist, wrist)
         else:  # out of reach on this shoulder, or a non-finite value (NaN or inf)
             q += _NAN_ROWS
@@ -380,6 +403,8 @@ _NAN_ROWS = (math.nan,) * 12
 
 FLOAT64 = np.dtype(np.float64)
 """The dtype of the poses taken without conversion."""
+PACK_T = struct.Struct("16d").pack
+"""The 16 entries of a pose as float64 bytes (an array over them is read-only)."""
 PACK_Q = struct.Struct("48d").pack
 """The 48 joint values of :func:`solve_one` as float64 bytes (an array over them is read-only)."""
 _ScalarInputs = tuple[
@@ -430,11 +455,13 @@ def pose_ok(v: list[float]) -> bool:
     """The test of :func:`~weldopt.kinematics.ik_inputs.check_poses` for one pose, on floats.
 
     ``v``: the 16 entries, row-major. False when any test fails (the caller then words the error
-    with ``check_poses``); a finite sum of the entries means finite entries.
+    with ``check_poses``). A NaN or an infinite entry fails a comparison below (every one is
+    written ``lo <= x <= hi``, false for NaN): the rotation's in the orthonormality tests, the
+    position's in ``s - s == 0`` (NaN for a non-finite sum).
     """
     x0, y0, z0, p0, x1, y1, z1, p1, x2, y2, z2, p2, a, b, c, d = v  # columns x, y, z
-    s = x0 + y0 + z0 + p0 + x1 + y1 + z1 + p1 + x2 + y2 + z2 + p2 + a + b + c + d
-    if s - s != 0.0 or abs(a) + abs(b) + abs(c) + abs(d - 1.0) > 1e-9:
+    s = p0 + p1 + p2
+    if not (s - s == 0.0 and abs(a) + abs(b) + abs(c) + abs(d - 1.0) <= 1e-9):
         return False
     tol = ROTATION_TOL
     return (

@@ -531,7 +531,7 @@ class Robot:
         See :func:`weldopt.kinematics.ik_closed_form.solve_ik` for arguments, the branch order
         and the special cases.
         """
-        return ik_closed_form.solve_ik(self, T, q_ref=q_ref, branch=branch, frame=frame)
+        return ik_closed_form.solve_ik(self, T, q_ref, branch, frame=frame)
 
     def ik_batch(
         self, T: object, q_ref: object = None, frame: str = "flange", residual: bool = False
