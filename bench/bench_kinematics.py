@@ -3,7 +3,9 @@
 Run: ``python bench/bench_kinematics.py [--robot simsys6] [--batch 1000] [--seed 0]``.
 
 Then the single-call section (issue 17): ``robot.ik(T)`` (all 8 branches) against the course's
-closed form in plain ``math`` (:func:`course_ik_math`, written here as the yardstick), ``robot.fk``
+closed form in plain ``math`` (:func:`course_ik_math`, written here as the yardstick: what
+``robot.ik`` returns for the course arm, with the same input checks, representatives and limit
+mask; checked against ``robot.ik`` on 200 poses first), ``robot.fk``
 against raw Pinocchio (``framesForwardKinematics`` + the frame placement) and the analytic
 ``robot.jacobian`` against raw ``computeFrameJacobian``, each pair timed alternately in the same
 run (:func:`paired`), with the batched ``ik_batch`` per pose on 10,000 poses (goals: 1.5x, 3x,
@@ -18,6 +20,7 @@ better than the absolute times.
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import platform
 import time
@@ -268,7 +271,8 @@ def single_call_section(robot: weldopt.Robot, Q: np.ndarray, rng: np.random.Gene
         assert ref[1] == sol.within_limits.tolist()
         worst = max(worst, float(np.abs(np.asarray(ref[0]) - sol.q).max()))
     assert worst < 1e-9, worst
-    T = Ts[0]
+    # both sides cycle through the same 200 poses (some outside the limits on some branches)
+    poses, poses_ref = itertools.cycle(Ts), itertools.cycle(Ts)
 
     def raw_fk() -> object:
         pin.framesForwardKinematics(model, data, q)
@@ -277,9 +281,9 @@ def single_call_section(robot: weldopt.Robot, Q: np.ndarray, rng: np.random.Gene
     pairs = [
         (
             "robot.ik(T), all 8",
-            lambda: robot.ik(T),
+            lambda: robot.ik(next(poses)),
             "course formulas + checks, representatives, limits, plain math",
-            lambda: course_ik_math(T.ravel().tolist(), lo, hi),
+            lambda: course_ik_math(next(poses_ref).ravel().tolist(), lo, hi),
             1.5,
         ),
         (

@@ -293,7 +293,8 @@ def solve_one(
         wrist = S < WRIST_TOL
         # ---- wrist: theta5 >= 0 (noflip) and the flip
         th5 = math.atan2(S, N22)
-        th4 = math.atan2(ms5 * N12, ms5 * N02)
+        u, v = ms5 * N12, ms5 * N02
+        th4 = math.atan2(u, v)
         c5 = N22
         if wrist:
             th4 = theta_ref[3]
@@ -304,8 +305,8 @@ def solve_one(
             S = 0.0
         else:
             inv_S = 1.0 / S if S else _inv(S)
-            c4 = ms5 * N02 * inv_S
-            s4w = ms5 * N12 * inv_S
+            c4 = v * inv_S
+            s4w = u * inv_S
         sb = ms5 * S
         Q00 = c5 * (c4 * N00 + s4w * N10) - sb * N20
         Q10 = c4 * N10 - s4w * N00
