@@ -7,6 +7,14 @@ joint values and :func:`~weldopt.kinematics.representatives.representatives` of
 (:func:`~weldopt.kinematics.opw.arm_geometry`), so the same branches, masks and special cases
 (``tests/test_ik_scalar.py`` compares the two on thousands of poses). For one pose numpy's
 per-call overhead dominates the vectorised code; here there is none.
+
+Written for speed (``bench/bench_kinematics.py``): one pass per arm solution computes its two
+wrist branches and their representatives; a joint value that is nearest its target and within
+the limits is its own representative (two comparisons), and only the others go through the full
+rule (:func:`_rep`, the rule of ``representatives``); the limit mask comes from those. The
+per-robot inputs as floats (:func:`scalar_inputs`), the pose checks on floats (:func:`pose_ok`)
+and the packers that give read-only arrays over bytes (:data:`PACK_Q`, :data:`PACK_T`) serve
+:func:`~weldopt.kinematics.ik_closed_form.solve_ik`.
 """
 
 from __future__ import annotations
