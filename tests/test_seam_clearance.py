@@ -151,3 +151,16 @@ def test_tool_axis_job_over_the_clamp_plans_and_its_trajectory_clears_it(tmp_pat
 
     rep = json.loads((out / "report.json").read_text())
     assert rep["collision"]["min_distance_m"] >= rep["collision"]["margin_m"]
+
+
+def test_a_study_worker_caches_the_clearance_nlp_apart_from_the_plain_one() -> None:
+    from weldopt.study.point import nlp_for
+
+    task = load_task(EXAMPLE.with_name("job_clamp.toml"))
+    assert task.job is not None
+    js = task.job.seams[0]
+    samples = discretize(js.seam, js.orientation, js.step)
+    kept = nlp_for(task.robot, samples, task.optimize, 3)
+    plain = nlp_for(task.robot, samples, task.optimize, 0)
+    assert (kept.clearance_slots, plain.clearance_slots) == (3, 0)
+    assert nlp_for(task.robot, samples, task.optimize, 3).solver is kept.solver  # reused

@@ -136,7 +136,7 @@ def plan_task(
     all_branches: bool = False,
     on_stage: Callable[[str], None] | None = None,
     problem: SeamNLP | None = None,
-    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
+    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
 ) -> PlanOutcome:
     """Plan a task in memory: seam path, time law, verification (no files).
 
@@ -152,8 +152,9 @@ def plan_task(
         on_stage: Called with a short description as each stage starts (progress display).
         problem: A built seam NLP to reuse (:func:`weldopt.planning.seam_plan.plan_seam`'s
             ``problem``; rebuilt when its sample count or formulation does not fit).
-        nlp: Gives a built seam NLP for a seam's samples (a cache, as a study's workers keep),
-            for the task's seam when ``problem`` is not given and for each seam of a job.
+        nlp: ``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples (a
+            cache, as a study's workers keep), for the task's seam when ``problem`` is not given
+            and for each seam of a job (whose ``tool_axis`` seams have clearance rows).
 
     Returns:
         The outcome (``files`` empty).
@@ -211,7 +212,7 @@ def _plan_task(
     all_branches: bool,
     stage: Callable[[str], None],
     problem: SeamNLP | None = None,
-    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
+    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
 ) -> PlanOutcome:
     from weldopt.planning.timeline import time_parametrize
     from weldopt.planning.verify import verify_trajectory
@@ -219,7 +220,7 @@ def _plan_task(
     if task.job is not None:
         return _plan_job(task, stage, nlp)
     if problem is None and nlp is not None:
-        problem = nlp(task.samples())
+        problem = nlp(task.samples(), 0)
     stage("IK branches and seam NLP")
     seam = plan_task_seam(task, branch=branch, all_branches=all_branches, problem=problem)
     stage("time law (ruckig)")
@@ -257,7 +258,7 @@ def _plan_task(
 def _plan_job(
     task: Task,
     stage: Callable[[str], None],
-    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
+    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
 ) -> PlanOutcome:
     """A task with the cell keys: :func:`weldopt.planning.job.plan_job`, and its report."""
     from weldopt.planning.job import plan_job

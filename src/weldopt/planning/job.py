@@ -22,7 +22,7 @@ from weldopt.core.trajectory import Trajectory
 from weldopt.errors import WeldoptError
 from weldopt.planning.air_moves import AirMove, air_move
 from weldopt.planning.collision import CollisionFound, build_collision_model, check_motion
-from weldopt.planning.seam_clearance import SeamClearance
+from weldopt.planning.seam_clearance import CLEARANCE_SLOTS, SeamClearance
 from weldopt.planning.sequence import best_order
 from weldopt.planning.time_law import joint_move
 from weldopt.planning.travel_speed import with_margin
@@ -172,7 +172,7 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model, nlp=None):  
             seam=seam,
             home=timing.home,
             clearance=SeamClearance(model, float(timing.standoff)),
-            problem=None if nlp is None else nlp(samples),
+            problem=None if nlp is None else nlp(samples, _slots(optimize)),
         )
         try:
             check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
@@ -238,7 +238,7 @@ def plan_job(
     timing: TimingOptions,
     *,
     on_stage: Any = None,
-    nlp: Callable[[SeamSamples], SeamNLP] | None = None,
+    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
 ) -> JobPlan:
     """Plan a whole job: every seam, the order, the air moves, and the collision proof.
 
@@ -249,9 +249,9 @@ def plan_job(
         optimize: Seam NLP options.
         timing: Time-law options (``dt``, ``home``, stand-off).
         on_stage: Called with a short description as each stage starts.
-        nlp: Gives a built seam NLP for a seam's samples, to reuse
-            (:func:`weldopt.planning.seam_plan.plan_seam`'s ``problem``; a study's cache);
-            default: each seam builds its own.
+        nlp: ``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples,
+            to reuse (:func:`weldopt.planning.seam_plan.plan_seam`'s ``problem``; a study's
+            cache); default: each seam builds its own.
 
     Returns:
         The plan.
@@ -388,6 +388,11 @@ def plan_job(
         compute_time_s=_time.perf_counter() - t_wall,
         plans=tuple(pieces[s] for s in tour),
     )
+
+
+def _slots(optimize: OptimizeOptions) -> int:
+    """The clearance rows per sample :func:`plan_seam` builds a job's seam NLP with."""
+    return CLEARANCE_SLOTS if optimize.orientation == "tool_axis" else 0
 
 
 def _between(a: str, b: str) -> str:

@@ -62,11 +62,13 @@ def _kinematic_key(robot: Any) -> str:
     return h.hexdigest()
 
 
-def nlp_for(robot: Robot, samples: SeamSamples, optimize: OptimizeOptions) -> SeamNLP:
+def nlp_for(
+    robot: Robot, samples: SeamSamples, optimize: OptimizeOptions, clearance_slots: int = 0
+) -> SeamNLP:
     """The seam NLP for a seam's samples, built once per worker process and reused.
 
-    Keyed by the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation
-    and IPOPT's ``tol`` and ``max_iter``; the returned problem carries ``robot`` (its limits are
+    Keyed by the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation,
+    the clearance rows (a job's ``tool_axis`` seams) and IPOPT's ``tol`` and ``max_iter``; the returned problem carries ``robot`` (its limits are
     read at solve time). A job's seams each get theirs
     (:func:`weldopt.pipeline.plan_task`'s ``nlp``).
     """
@@ -75,12 +77,19 @@ def nlp_for(robot: Robot, samples: SeamSamples, optimize: OptimizeOptions) -> Se
 
     formulation = choose_formulation(optimize.orientation, samples)
     o = optimize
-    key = (_kinematic_key(robot), len(samples), formulation, o.tol, o.max_iter)
+    key = (_kinematic_key(robot), len(samples), formulation, clearance_slots, o.tol, o.max_iter)
     problem = _NLP_CACHE.get(key)
     if problem is None:
         if len(_NLP_CACHE) >= _NLP_CACHE_SIZE:
             _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        problem = build_seam_nlp(robot, len(samples), formulation, tol=o.tol, max_iter=o.max_iter)
+        problem = build_seam_nlp(
+            robot,
+            len(samples),
+            formulation,
+            tol=o.tol,
+            max_iter=o.max_iter,
+            clearance_slots=clearance_slots,
+        )
         _NLP_CACHE[key] = problem
     return dataclasses.replace(problem, robot=robot)
 
@@ -117,7 +126,9 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     row.update(min_limit_margin=math.nan, min_distance_m=math.nan, cycle_time_s=math.nan)
     try:
         task = task_from_data(data, task_path)
-        outcome = plan_task(task, nlp=lambda samples: nlp_for(task.robot, samples, task.optimize))
+        outcome = plan_task(
+            task, nlp=lambda samples, slots: nlp_for(task.robot, samples, task.optimize, slots)
+        )
     except (KeyboardInterrupt, MemoryError):
         raise
     except Exception as exc:  # noqa: BLE001 - a point's failure is its row, never the study's
