@@ -1,26 +1,31 @@
-"""weldopt export: every file read back and compared with the plan (no controller needed)."""
+"""weldopt export: every file read back and compared with the plan (no controller needed).
 
-# slow: plans four tasks once for the module
+The generic checks (KRL = RAPID, joint targets = rows, weld points = samples, paths within the
+tolerance, arc on exactly over each weld, speeds, dwells) are ``_export_checks.check_export``;
+the tests here add what each case must show.
+"""
+
+# slow: plans every bundled example (and two variants) once for the module
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from _export_reader import quat_to_R, read_krl, read_rapid
+from _export_checks import TOL, TOL_DEG, check_export, plan_data
+from _export_reader import krl_ops, quat_to_R, rapid_ops, read_krl, read_rapid
 
 from weldopt.cli import main
 from weldopt.core.rotations import rotation_from_euler_zyx
-from weldopt.core.trajectory import Trajectory
-from weldopt.resources import example_path
+from weldopt.errors import InputError
+from weldopt.resources import bundled_examples, example_path
 from weldopt.task import load_task
 
-TOL = 1e-4
-TOL_DEG = 0.1
+_plan_data = plan_data
 
 
 def _angle(Ra, Rb):
@@ -37,44 +42,65 @@ def _plan(tmp: Path, task: Path, name: str) -> Path:
     return out
 
 
+class _Plans:
+    """Plan folders made on first use: bundled examples by name, and two variants."""
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.done: dict[str, Path] = {}
+
+    def _task(self, name: str) -> Path:
+        if name == "dwell":
+            text = (
+                example_path("seam_line.toml").read_text()
+                + "\n[timing]\ndwell_start = 0.2\ndwell_end = 0.3\n"
+                + '\n[export]\narc_output = 7\narc_signal = "doWeld"\n'
+            )
+        elif name == "job_speeds":  # the shelf job, its lower seam slower than the upper one
+            text = example_path("job_shelf.toml").read_text()
+            lower, sep, upper = text.partition('name = "upper"')
+            assert "speed = 0.02" in lower and "speed = 0.02" in upper
+            text = lower.replace("speed = 0.02", "speed = 0.015") + sep + upper
+            text += "\n[export]\ngas_output = 5\nair_cptp_percent = 2.5\nair_zone_mm = 3\n"
+        else:
+            return example_path(f"{name}.toml")
+        path = self.tmp / f"{name}.toml"
+        path.write_text(text)
+        return path
+
+    def __getitem__(self, name: str) -> Path:
+        if name not in self.done:
+            self.done[name] = _plan(self.tmp, self._task(name), name)
+        return self.done[name]
+
+
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("export")
-    dwell = tmp / "seam_dwell.toml"
-    dwell.write_text(
-        example_path("seam_line.toml").read_text().replace('robot = "simsys6"', 'robot = "simsys6"')
-        + "\n[timing]\ndwell_start = 0.2\ndwell_end = 0.3\n"
-        + '\n[export]\narc_output = 7\narc_signal = "doWeld"\n'
-    )
-    return {
-        "seam_line": _plan(tmp, example_path("seam_line.toml"), "line"),
-        "seam_arc": _plan(tmp, example_path("seam_arc.toml"), "arc"),
-        "seam_l": _plan(tmp, example_path("seam_l.toml"), "l"),
-        "dwell": _plan(tmp, dwell, "dwell"),
-    }
+    return _Plans(tmp_path_factory.mktemp("export"))
 
 
-def _plan_data(folder: Path):
-    traj = Trajectory.read_csv(folder / "trajectory.csv")
-    report = json.loads((folder / "report.json").read_text())
-    task = load_task(report["task_file"])
-    return traj, report, task
+@pytest.mark.parametrize(
+    "name", ["seam_line", "seam_arc", "seam_l", "dwell", "seam_process", "job_speeds", "seam_weave"]
+)
+def test_krl_and_rapid_read_back_as_the_plan(plans, name):
+    """Every check of ``_export_checks.check_export``."""
+    check_export(plans[name])
 
 
-def _poly_distance(x: np.ndarray, P: np.ndarray) -> float:
-    """Distance of the point x to the polyline P (N, 3)."""
-    a, b = P[:-1], P[1:]
-    d = b - a
-    L2 = np.maximum((d * d).sum(1), 1e-30)
-    u = np.clip(((x - a) * d).sum(1) / L2, 0, 1)
-    return float(np.linalg.norm(a + u[:, None] * d - x, axis=1).min())
+@pytest.mark.slow
+@pytest.mark.parametrize("name", bundled_examples())
+def test_every_bundled_example_exports_and_reads_back(plans, name):
+    """Acceptance: ``weldopt export`` on each bundled example writes all files, checks pass."""
+    checked = check_export(plans[name])
+    assert checked.blocks
 
 
-@pytest.mark.parametrize("name", ["seam_line", "seam_arc", "seam_l", "dwell"])
-def test_all_files_written(plans, name):
-    ex = plans[name] / "export"
-    for f in ("trajectory.yaml", "poses.csv", "weld.src", "weld.dat", "weld.mod", "robot.urdf"):
-        assert (ex / f).is_file(), f
+def test_bundled_examples_include_a_woven_and_a_multi_seam_one():
+    names = bundled_examples()
+    tasks = {n: load_task(example_path(f"{n}.toml")) for n in ("seam_weave", "job_shelf")}
+    assert set(tasks) <= set(names)
+    assert tasks["seam_weave"].weave is not None
+    assert len(tasks["job_shelf"].job.seams) >= 2
 
 
 def test_the_exported_urdf_loads_in_pinocchio_with_the_same_fk(plans):
@@ -92,7 +118,7 @@ def test_the_exported_urdf_loads_in_pinocchio_with_the_same_fk(plans):
             )
 
 
-@pytest.mark.parametrize("name", ["seam_arc", "dwell"])
+@pytest.mark.parametrize("name", ["seam_arc", "dwell", "job_speeds"])
 def test_ros_yaml_equals_trajectory_csv(plans, name):
     traj, _, task = _plan_data(plans[name])
     msg = yaml.safe_load((plans[name] / "export" / "trajectory.yaml").read_text())
@@ -112,7 +138,7 @@ def test_ros_yaml_equals_trajectory_csv(plans, name):
     assert all(0 <= p["time_from_start"]["nanosec"] < 10**9 for p in pts)
 
 
-@pytest.mark.parametrize("name", ["seam_arc", "seam_l"])
+@pytest.mark.parametrize("name", ["seam_arc", "seam_l", "job_speeds"])
 def test_poses_csv_is_fk_of_every_sample(plans, name):
     import csv
 
@@ -132,7 +158,8 @@ def test_poses_csv_is_fk_of_every_sample(plans, name):
         "branch",
     ]
     assert len(rows) == len(traj)
-    T = task.robot.fk_explicit(traj.q, "tcp")  # the MDH product, not Pinocchio
+    T_wb = np.eye(4) if task.job is None else task.job.cell.T_world_base
+    T = T_wb @ task.robot.fk_explicit(traj.q, "tcp")  # the MDH product, not Pinocchio
     for k in range(0, len(rows), 97):
         r = rows[k]
         assert float(r["t_s"]) == traj.t[k]
@@ -142,93 +169,6 @@ def test_poses_csv_is_fk_of_every_sample(plans, name):
         assert _angle(R, T[k, :3, :3]) < 1e-5
         assert r["phase"] == traj.phase[k] and int(r["arc_on"]) == int(traj.arc_on[k])
         assert r["branch"] == report["branch"]
-
-
-def _weld_moves(points, prog):
-    """[(kind, [point names])] of the weld, between $OUT = TRUE and FALSE; and the setters."""
-    on = [
-        i
-        for i, (op, a) in enumerate(prog)
-        if op == "SET" and a[0].startswith("$OUT[") and a[1] == "TRUE"
-    ]
-    off = [
-        i
-        for i, (op, a) in enumerate(prog)
-        if op == "SET" and a[0].startswith("$OUT[") and a[1] == "FALSE"
-    ]
-    assert len(on) == 1 and len(off) == 2  # off at the start, on, off at the end
-    return on[0], off[1]
-
-
-@pytest.mark.parametrize("name", ["seam_line", "seam_arc", "seam_l", "dwell"])
-def test_krl_reads_back_as_the_plan(plans, name):
-    traj, report, task = _plan_data(plans[name])
-    points, prog = read_krl(plans[name] / "export")
-    robot = task.robot
-    T = robot.fk_explicit(traj.q, "tcp")
-    weld = np.flatnonzero(traj.phase == "weld")
-    w0, w1 = weld[0], weld[-1]
-    P = T[weld, :3, 3]
-    i_on, i_off = _weld_moves(points, prog)
-    # air moves: joint targets equal to trajectory samples, before the arc goes on and after it is off
-    ptp = [(i, a[0]) for i, (op, a) in enumerate(prog) if op == "PTP"]
-    assert all(i < i_on or i > i_off for i, _ in ptp)
-    qdeg = np.degrees(traj.q)
-    for _, n in ptp:
-        a = np.array([points[n][f"A{j}"] for j in range(1, 7)])
-        assert np.abs(qdeg - a).max(axis=1).min() < 1e-5  # a sample of the plan
-    last_ptp_before = [n for i, n in ptp if i < i_on][-1]
-    a = np.array([points[last_ptp_before][f"A{j}"] for j in range(1, 7)])
-    np.testing.assert_allclose(a, qdeg[w0], atol=1e-5)  # arc on at the weld's first sample
-    # weld moves: exact samples, interpolation within tolerance, speeds and dwells
-    path_pts = [T[w0, :3, 3]]
-    moves = []
-    for op, args in prog[i_on:i_off]:
-        if op in ("LIN", "CIRC"):
-            xs = []
-            for n in args:
-                d = points[n]
-                x = np.array([d["X"], d["Y"], d["Z"]]) / 1000
-                k = w0 + int(np.argmin(np.linalg.norm(P - x, axis=1)))
-                assert np.linalg.norm(T[k, :3, 3] - x) < 1e-8  # an exact sample (1e-5 mm)
-                R = rotation_from_euler_zyx(*np.radians([d["A"], d["B"], d["C"]]))
-                assert _angle(R, T[k, :3, :3]) < 1e-5  # its orientation, by FK
-                xs.append(x)
-            moves.append((op, path_pts[-1], xs))
-            path_pts.append(xs[-1])
-    np.testing.assert_allclose(path_pts[-1], T[w1, :3, 3], atol=1e-8)  # arc off at the last
-    for op, a, xs in moves:
-        b = xs[-1]
-        if op == "LIN":
-            line = a + np.linspace(0, 1, 200)[:, None] * (b - a)
-        else:
-            v = xs[0]
-            n = np.cross(v - a, b - a)
-            # centre: equidistant from a, v, b and in their plane
-            M = np.array([v - a, b - a, n])
-            rhs = np.array([(v @ v - a @ a) / 2, (b @ b - a @ a) / 2, n @ a])
-            c = np.linalg.solve(M, rhs)
-            e1 = (a - c) / np.linalg.norm(a - c)
-            e2 = np.cross(n / np.linalg.norm(n), e1)
-            ang = lambda x, c=c, e1=e1, e2=e2: np.arctan2((x - c) @ e2, (x - c) @ e1) % (2 * np.pi)  # noqa: E731
-            th = np.linspace(0, ang(b), 400)
-            assert ang(v) < ang(b)
-            line = c + np.linalg.norm(a - c) * (np.cos(th)[:, None] * e1 + np.sin(th)[:, None] * e2)
-        assert max(_poly_distance(x, P) for x in line) <= TOL * 1.0001
-    # the samples are all within tolerance of the program's path
-    prog_path = np.vstack([np.asarray(m[1])[None] for m in moves] + [path_pts[-1][None]])
-    if all(m[0] == "LIN" for m in moves):
-        assert max(_poly_distance(x, prog_path) for x in P[::7]) <= TOL * 1.0001
-    sets = dict((a[0], a[1]) for op, a in prog if op == "SET")
-    vel = [float(a[1]) for op, a in prog[i_on:i_off] if op == "SET" and a[0] == "$VEL.CP"]
-    assert vel and all(abs(v - report["speed_m_s"]) < 1e-6 for v in vel)  # no weaving here
-    waits = [float(a[0]) for op, a in prog[i_on:i_off] if op == "WAIT"]
-    assert waits == (
-        [task.timing.dwell_start, task.timing.dwell_end][: len(waits)]
-        if task.timing.dwell_start
-        else []
-    )
-    assert sets[f"$OUT[{task.export.arc_output}]"] in ("TRUE", "FALSE")
 
 
 def test_straight_seam_is_one_lin_and_arc_one_circ(plans):
@@ -311,22 +251,196 @@ def test_configuration_data_tells_the_eight_branches_apart():
             assert cf * 90 <= np.degrees(a) < (cf + 1) * 90
 
 
+def test_a_job_welds_each_seam_in_its_own_block_at_its_own_speed(plans):
+    """Two seams: air joint moves between them, each weld at that seam's speed, arc off between."""
+    folder = plans["job_speeds"]
+    traj, report, task = _plan_data(folder)
+    checked = check_export(folder)
+    order = [o["seam"] for o in report["job"]["order"]]
+    assert [b.moves[0]["seam"] for b in checked.blocks] == order  # as welded
+    speeds = {b.moves[0]["seam"]: {m["speed"] for m in b.moves} for b in checked.blocks}
+    assert speeds == {"lower": {0.015}, "upper": {0.02}}  # the task's [[seam]] speeds
+    # air PTPs between the two welds, all while the arc is off (checked), through the air phase
+    first_end, second_start = checked.blocks[0].last, checked.blocks[1].first
+    between = [k for k in checked.ptp_samples if first_end < k <= second_start]
+    assert len(between) >= 2
+    assert "air" in set(traj.phase[first_end + 1 : second_start])
+    # the [export] choices: gas output unused (gas = arc here), air zones as given
+    src = (folder / "export" / "weld.src").read_text()
+    assert "$APO.CPTP = 2.500000" in src and "$OUT[5]" not in src
+    mod = (folder / "export" / "weld.mod").read_text()
+    assert "CONST zonedata zAir := [FALSE,3.000000," in mod
+    assert src.count("; weld seam 'upper'") == 1 and src.count("; weld seam 'lower'") == 1
+
+
+def test_a_process_timeline_switches_gas_and_arc_with_its_dwells(plans):
+    """seam_process: gas on, preflow, arc on, ignition, weld, crater fill, arc off, burnback and
+    postflow, gas off: the [process] table's times (each within one sample of the grid)."""
+    folder = plans["seam_process"]
+    traj, _, task = _plan_data(folder)
+    checked = check_export(folder)
+    assert checked.uses_gas
+    seq = [o[0] if o[0] not in ("set",) else (o[1], o[2]) for o in checked.ops if o[0] != "ptp"]
+    assert seq == [
+        ("gas", True),
+        "wait",
+        ("arc", True),
+        "wait",
+        "lin",
+        "wait",
+        ("arc", False),
+        "wait",
+        ("gas", False),
+    ]
+    (b,) = checked.blocks
+    tm, dt = task.timing, traj.dt
+    assert abs(b.pre - tm.preflow) <= dt
+    assert abs(b.ignition - tm.dwell_start) <= dt
+    assert abs(b.crater - tm.dwell_end) <= dt
+    assert abs(b.post - (tm.burnback + tm.postflow)) <= dt
+    src = (folder / "export" / "weld.src").read_text()
+    assert "$OUT[2] = TRUE" in src  # the default gas output
+    mod = (folder / "export" / "weld.mod").read_text()
+    assert "SetDO doGasOn, 1;" in mod and "SetDO doGasOn, 0;" in mod
+
+
+def test_a_woven_seam_moves_at_the_path_speed_that_keeps_the_progress(plans):
+    """Each LIN/CIRC's speed = its path length over the time the plan spends on it.
+
+    Independent of the exporter's along-seam progress: the length is the controller's path
+    rebuilt from the file's points, the time the trajectory's between the two samples; in the
+    steady weld (the report's cruise window) the two agree to the printed digits.
+    """
+    folder = plans["seam_weave"]
+    traj, report, task = _plan_data(folder)
+    checked = check_export(folder)
+    (b,) = checked.blocks
+    assert len(b.moves) > 50  # dense points within the tolerance
+    (seg,) = [s for s in report["timing"]["segments"] if s["kind"] == "seam"]
+    c0, c1 = seg["cruise_s"]
+    rapid = [
+        o for o in rapid_ops(folder / "export", "doArcOn", "doGasOn") if o[0] in ("lin", "circ")
+    ]
+    assert len(rapid) == len(b.moves)
+    checked_moves = 0
+    for m, r in zip(b.moves[1:-1], rapid[1:-1], strict=True):  # ends: at rest, ramps
+        t0, t1 = traj.t[m["k0"]], traj.t[m["k1"]]
+        if t0 < c0 or t1 > c1:
+            continue
+        v_indep = m["length"] / (t1 - t0)
+        assert abs(r[-1] / v_indep - 1) < 2e-5  # v_tcp [mm/s], 6 decimals
+        assert abs(m["speed"] - v_indep) < 1e-6  # $VEL.CP [m/s], 6 decimals
+        checked_moves += 1
+    assert checked_moves >= len(b.moves) - 4
+    v = np.array([m["speed"] for m in b.moves])
+    assert v.min() > task.speed and v.max() > 2 * task.speed  # the weave adds lateral motion
+    w = task.weave
+    for text in (
+        (folder / "export" / "weld.src").read_text(),
+        (folder / "export" / "weld.mod").read_text(),
+    ):
+        assert (
+            f"weave {w.pattern}, amplitude {w.amplitude * 1000:.3f} mm, frequency "
+            f"{w.frequency:.4g} Hz, wavelength {w.wavelength(task.speed) * 1000:.3f} mm"
+        ) in text
+
+
+def test_air_via_points_are_approximated_and_the_ends_exact(plans, tmp_path):
+    """Default [export]: PTP via points C_PTP ($APO.CPTP 1 %), MoveAbsJ zAir (1 mm); the first,
+    last, weld start and end exact; zones 0 make every air point an exact stop."""
+    from weldopt.cli.export_cmd import weld_specs
+    from weldopt.export import write_export
+
+    folder = plans["seam_arc"]
+    checked = check_export(folder)
+    ptp = [o for o in checked.ops if o[0] == "ptp"]
+    exact = [o[2] for o in ptp]
+    assert exact[0] and exact[-1] and not all(exact)
+    src = (folder / "export" / "weld.src").read_text()
+    mod = (folder / "export" / "weld.mod").read_text()
+    assert "$APO.CPTP = 1.000000" in src and src.count(" C_PTP") == exact.count(False)
+    assert "CONST zonedata zAir := [FALSE,1.000000," in mod
+    assert mod.count(", zAir, tWeld;") == exact.count(False)
+    # the weld start: the PTP just before the arc goes on is exact
+    i_on = next(i for i, o in enumerate(checked.ops) if o[:3] == ("set", "arc", True))
+    assert [o for o in checked.ops[:i_on] if o[0] == "ptp"][-1][2]
+    traj, report, task = _plan_data(folder)
+    options = dataclasses.replace(task.export, air_cptp_percent=0.0, air_zone_mm=0.0)
+    write_export(
+        tmp_path,
+        ("krl", "rapid"),
+        task.robot,
+        traj,
+        branch=report["branch"],
+        welds=weld_specs(task, report),
+        options=options,
+    )
+    ops = krl_ops(tmp_path, 1, 2)
+    assert all(o[2] for o in ops if o[0] == "ptp")
+    assert "C_PTP" not in (tmp_path / "weld.src").read_text()
+    assert "zAir" not in (tmp_path / "weld.mod").read_text()
+    assert all(o[2] for o in rapid_ops(tmp_path, "doArcOn", "doGasOn") if o[0] == "ptp")
+
+
 def test_fewest_points_no_point_can_go(plans):
     """Dropping any weld point that is not a rest puts the path out of tolerance."""
     from weldopt.export.geometry import circ_errors, lin_errors
-    from weldopt.export.program import build_program
+    from weldopt.export.program import WeldSpec, build_program
 
-    traj, report, task = _plan_data(plans["seam_l"])
-    prog = build_program(task.robot, traj, travel_speed=report["speed_m_s"], tolerance=TOL)
-    T = prog.T_world_tcp
-    p, R = T[:, :3, 3], T[:, :3, :3]
-    for a, b, stop in zip(prog.weld[:-1], prog.weld[1:], prog.stops[:-1], strict=False):
-        if stop:
-            continue
-        e = lin_errors(p, R, a.start, b.end)
-        c = circ_errors(p, R, a.start, (a.start + b.end) // 2, b.end)
-        assert e[0] > TOL or e[1] > np.radians(TOL_DEG)
-        assert c[0] > TOL or c[1] > np.radians(TOL_DEG)
+    for name in ("seam_l", "seam_weave"):
+        traj, report, task = _plan_data(plans[name])
+        spec = WeldSpec("", report["speed_m_s"], task.seam, task.weave)
+        prog = build_program(task.robot, traj, spec, tolerance=TOL)
+        T = prog.T_world_tcp
+        p, R = T[:, :3, 3], T[:, :3, :3]
+        moves = prog.weld_moves
+        for a, b in zip(moves[:-1], moves[1:], strict=True):
+            if a.exact:  # a rest of the plan
+                continue
+            e = lin_errors(p, R, a.piece.start, b.piece.end)
+            c = circ_errors(p, R, a.piece.start, (a.piece.start + b.piece.end) // 2, b.piece.end)
+            assert e[0] > TOL or e[1] > np.radians(TOL_DEG)
+            assert c[0] > TOL or c[1] > np.radians(TOL_DEG)
+
+
+def _retimed(traj, **kw):
+    return dataclasses.replace(traj, **kw)
+
+
+def test_a_timeline_the_programs_cannot_follow_is_refused(plans):
+    """The arc switching while moving, or on in the air, is a clear InputError, not a program."""
+    from weldopt.export.program import WeldSpec, build_program
+
+    traj, report, task = _plan_data(plans["seam_line"])
+    spec = WeldSpec("", report["speed_m_s"])
+    weld = np.flatnonzero(traj.phase == "weld")
+    arc = traj.arc_on.copy()
+    arc[weld[len(weld) // 2]] = False  # off for one moving sample
+    with pytest.raises(InputError, match="arc off in the weld phase at sample"):
+        build_program(task.robot, _retimed(traj, arc_on=arc, gas_on=arc), spec)
+    arc = traj.arc_on.copy()
+    arc[weld[0] - 5] = True
+    with pytest.raises(InputError, match="outside the weld phase at sample"):
+        build_program(task.robot, _retimed(traj, arc_on=arc, gas_on=arc), spec)
+    gas = traj.arc_on.copy()
+    gas[weld[0] - 5 : weld[0]] = True  # gas on while approaching
+    with pytest.raises(InputError, match="switches while the torch moves at sample"):
+        build_program(task.robot, _retimed(traj, gas_on=gas), spec)
+    with pytest.raises(InputError, match="seam 'x', which the task does not name"):
+        build_program(
+            task.robot,
+            _retimed(traj, seam=np.where(traj.phase == "weld", "x", "")),
+            WeldSpec("y", 0.01),
+        )
+
+
+def test_the_export_table_refuses_a_gas_output_equal_to_the_arc_output(tmp_path):
+    from weldopt.errors import TaskFileError
+
+    path = tmp_path / "t.toml"
+    path.write_text(example_path("seam_line.toml").read_text() + "\n[export]\ngas_output = 1\n")
+    with pytest.raises(TaskFileError, match="gas_output"):
+        load_task(path)
 
 
 def test_bad_input_writes_nothing(plans, tmp_path, capsys):

@@ -706,15 +706,24 @@ def _export(t: Table | None) -> ExportOptions:
             raise t.fail(key, f"must be an integer in [1, {hi}], got {v!r}")
         return v
 
-    signal = t.string("arc_signal", default=d.arc_signal)
-    if not signal.isidentifier() or not signal.isascii() or len(signal) > 32:
-        raise t.fail(
-            "arc_signal", f"must be a RAPID identifier (letters, digits, _), got {signal!r}"
-        )
+    def signal(key: str, default: str) -> str:
+        s = t.string(key, default=default)
+        if not s.isidentifier() or not s.isascii() or len(s) > 32:
+            raise t.fail(key, f"must be a RAPID identifier (letters, digits, _), got {s!r}")
+        return s
+
     zone = t.raw("zone_mm", default=None)
     o = ExportOptions(
         arc_output=integer("arc_output", d.arc_output, 8192),
-        arc_signal=signal,
+        arc_signal=signal("arc_signal", d.arc_signal),
+        gas_output=integer("gas_output", d.gas_output, 8192),
+        gas_signal=signal("gas_signal", d.gas_signal),
+        air_cptp_percent=t.number(
+            "air_cptp_percent", default=d.air_cptp_percent, nonnegative=True, max_abs=100.0
+        ),
+        air_zone_mm=t.number(
+            "air_zone_mm", default=d.air_zone_mm, nonnegative=True, max_abs=1000.0
+        ),
         tool_number=integer("tool_number", d.tool_number, 16),
         base_number=integer("base_number", d.base_number, 32),
         zone_mm=None if zone is None else t.number("zone_mm", positive=True, max_abs=1000.0),
@@ -728,5 +737,9 @@ def _export(t: Table | None) -> ExportOptions:
             "tool_mass_kg", default=d.tool_mass_kg, positive=True, max_abs=1000.0
         ),
     )
+    if o.gas_output == o.arc_output:
+        raise t.fail("gas_output", f"must differ from arc_output ({o.arc_output})")
+    if o.gas_signal == o.arc_signal:
+        raise t.fail("gas_signal", f"must differ from arc_signal ({o.arc_signal!r})")
     t.finish()
     return o

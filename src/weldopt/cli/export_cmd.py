@@ -113,6 +113,28 @@ def _foreign(export: Path) -> list[str]:
     return out
 
 
+def weld_specs(task: Any, report: dict[str, Any]) -> tuple[Any, ...]:
+    """The plan's seams for the programs: speeds as planned (``report.json``), geometry and weave.
+
+    A job's seams by name (their travel speeds from the report's ``job.seams``); a single seam
+    with the report's ``speed_m_s``, its centreline and weave (the progress of a woven seam).
+    """
+    from weldopt.export.program import WeldSpec
+
+    if task.job is None:
+        speed = float(report.get("speed_m_s", task.speed))
+        return (WeldSpec("", speed, task.seam, task.weave),)
+    planned = {
+        s.get("name"): s.get("speed_m_s")
+        for s in (report.get("job") or {}).get("seams", [])
+        if isinstance(s, dict)
+    }
+    return tuple(
+        WeldSpec(js.name, float(planned.get(js.name) or js.speed), js.seam, None)
+        for js in task.job.seams
+    )
+
+
 def export_plan_folder(
     folder: str | Path, targets: tuple[str, ...], tolerance: float
 ) -> tuple[list[Path], dict[str, str], Any]:
@@ -162,7 +184,7 @@ def export_plan_folder(
             task.robot,
             plan.trajectory,
             branch=str(plan.report.get("branch", "")),
-            travel_speed=float(plan.report.get("speed_m_s", task.speed)),
+            welds=weld_specs(task, plan.report),
             tolerance=tolerance,
             options=task.export,
             T_world_base=None if task.job is None else task.job.cell.T_world_base,

@@ -5,7 +5,7 @@ reads the plan folder and replaces ``DIR/export/`` in one step. See ``docs/expor
 """
 
 from weldopt.export.options import ExportOptions
-from weldopt.export.program import Program, build_program
+from weldopt.export.program import Program, WeldSpec, build_program
 from weldopt.export.write import TARGET_FILES, TARGETS, ExportResult, parse_targets, write_export
 
 __all__ = [
@@ -14,6 +14,7 @@ __all__ = [
     "Program",
     "TARGETS",
     "TARGET_FILES",
+    "WeldSpec",
     "build_program",
     "parse_targets",
     "write_export",

@@ -4,8 +4,10 @@ Air moves are ``PTP`` to ``E6AXIS`` joint targets [deg] (axis-synchronous, so th
 interpolation the program points were chosen for); the weld is ``LIN`` and ``CIRC`` to
 ``E6POS`` targets ``{X, Y, Z, A, B, C, S, T}`` [mm, deg] in the world frame, with ``$BASE`` the
 world in the robot base and ``$ROBROOT`` the identity. ``$VEL.CP`` is the travel speed [m/s],
-the arc is ``$OUT[n]``, the dwells ``WAIT SEC``. Approximated weld points (``C_DIS``) use
-``$APO.CDIS`` = the zone; rests (dwells, corners) and air points are exact stops.
+the arc is ``$OUT[n]`` (and the gas another output when the plan has gas-only rests), the
+dwells ``WAIT SEC``. Approximated weld points (``C_DIS``) use ``$APO.CDIS`` = the zone, the
+air moves' via points (``C_PTP``) ``$APO.CPTP``; rests (dwells, corners), the first and last
+points and the weld's start and end are exact stops.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from weldopt._io import atomic_path
 from weldopt.export.config import controller_deg, kuka_status_turn
 from weldopt.export.geometry import euler_zyx_deg
 from weldopt.export.options import ExportOptions
-from weldopt.export.program import Program
+from weldopt.export.program import Note, Program, Switch, Wait
 
 __all__ = ["krl_texts", "write_krl", "frame_text"]
 
@@ -60,11 +62,15 @@ def krl_texts(
         "$ORI_TYPE = #VAR",
         "$CIRC_TYPE = #BASE",
         f"$APO.CDIS = {_f(zone_mm)}",
+        f"$APO.CPTP = {_f(options.air_cptp_percent)}",
     ]
     src += [f"$VEL_AXIS[{i}] = {_f(options.ptp_velocity_percent)}" for i in range(1, 7)]
     src.append(f"$OUT[{n}] = FALSE")
+    if program.uses_gas:
+        src.append(f"$OUT[{options.gas_output}] = FALSE")
     dat = ["&ACCESS RVP", "&REL 1", f"DEFDAT {name}"]
     count = [0]
+    speed: float | None = None
 
     def axis(k: int) -> str:
         count[0] += 1
@@ -81,35 +87,28 @@ def krl_texts(
         dat.append(f"DECL E6POS XP{count[0]}={{{fr},S {s},T {t},{_E}}}")
         return f"XP{count[0]}"
 
-    src.append("; approach (air): joint moves")
-    if program.approach:
-        src.append(f"PTP {axis(program.approach[0].start)}")
-    for pc in program.approach:
-        src.append(f"PTP {axis(pc.end)}")
-    w0, _ = program.weld_range
-    if not program.approach:
-        src.append(f"PTP {axis(w0)}")
-    src.append("; weld: arc on at the seam start")
-    src.append(f"$OUT[{n}] = TRUE")
-    if program.dwell_start > 0:
-        src.append(f"WAIT SEC {program.dwell_start:.3f}")
-    speed = None
-    for pc, v, stop in zip(program.weld, program.speeds, program.stops, strict=True):
-        if speed is None or abs(v - speed) > 1e-9:
-            src.append(f"$VEL.CP = {v:.6f}")
-            speed = v
-        tail = "" if stop else " C_DIS"
-        if pc.kind == "circ":
-            via = pos(pc.via)
-            src.append(f"CIRC {via}, {pos(pc.end)}{tail}")
+    for step in program.steps:
+        if isinstance(step, Note):
+            src.append(f"; {step.text}")
+        elif isinstance(step, Wait):
+            src.append(f"WAIT SEC {step.seconds:.3f}")
+        elif isinstance(step, Switch):
+            out = n if step.signal == "arc" else options.gas_output
+            src.append(f"$OUT[{out}] = {'TRUE' if step.on else 'FALSE'}")
+        elif step.speed is None:
+            tail = "" if step.exact or options.air_cptp_percent <= 0 else " C_PTP"
+            src.append(f"PTP {axis(step.piece.end)}{tail}")
         else:
-            src.append(f"LIN {pos(pc.end)}{tail}")
-    if program.dwell_end > 0:
-        src.append(f"WAIT SEC {program.dwell_end:.3f}")
-    src.append(f"$OUT[{n}] = FALSE")
-    src.append("; retract (air): joint moves")
-    for pc in program.retract:
-        src.append(f"PTP {axis(pc.end)}")
+            if speed is None or abs(step.speed - speed) > 1e-9:
+                src.append(f"$VEL.CP = {step.speed:.6f}")
+                speed = step.speed
+            pc = step.piece
+            tail = "" if step.exact else " C_DIS"
+            if pc.kind == "circ":
+                via = pos(pc.via)
+                src.append(f"CIRC {via}, {pos(pc.end)}{tail}")
+            else:
+                src.append(f"LIN {pos(pc.end)}{tail}")
     src.append("END")
     dat.append("ENDDAT")
     body = [src[0], src[1], src[2]] + ["  " + line for line in src[3:-1]] + [src[-1]]

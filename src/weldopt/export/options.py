@@ -14,10 +14,18 @@ class ExportOptions:
     Attributes:
         arc_output: Number of the digital output that switches the arc: KUKA ``$OUT[n]``.
         arc_signal: Name of the ABB digital output signal that switches the arc (``SetDO``).
+        gas_output: KUKA ``$OUT[n]`` of the shielding gas, switched on its own only when the
+            plan has gas-only rests (a ``[process]`` timeline with preflow, burnback or
+            postflow); otherwise the power source runs the gas with the arc.
+        gas_signal: The ABB digital output of the gas (as ``gas_output``).
         tool_number: KUKA ``TOOL_DATA[n]`` the task's tool is written into.
         base_number: KUKA ``BASE_DATA[n]`` the world-in-base frame is written into.
         zone_mm: Corner approximation between weld points [mm] (KUKA ``$APO.CDIS``, the
             ``pzone_tcp`` of the ABB zone ``zWeld``); ``None``: the export tolerance.
+        air_cptp_percent: KUKA ``$APO.CPTP`` [%] of the air moves' via points (``PTP ...
+            C_PTP``; percent of the machine datum ``$APO_DIS_PTP``); 0: exact stops.
+        air_zone_mm: ``pzone_tcp`` [mm] of the ABB zone ``zAir`` of the air moves' via points
+            (``MoveAbsJ``); 0: ``fine``.
         ptp_velocity_percent: KUKA ``$VEL_AXIS`` [%] of the air moves (``PTP``).
         air_speed_mm_s: ABB ``v_tcp`` of the air moves (``MoveAbsJ``) [mm/s].
         tool_mass_kg: Mass of the ABB ``tooldata`` load [kg] (the controller needs one > 0).
@@ -25,9 +33,13 @@ class ExportOptions:
 
     arc_output: int = 1
     arc_signal: str = "doArcOn"
+    gas_output: int = 2
+    gas_signal: str = "doGasOn"
     tool_number: int = 1
     base_number: int = 1
     zone_mm: float | None = None
+    air_cptp_percent: float = 1.0
+    air_zone_mm: float = 1.0
     ptp_velocity_percent: float = 20.0
     air_speed_mm_s: float = 100.0
     tool_mass_kg: float = 1.0

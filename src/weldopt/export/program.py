@@ -1,22 +1,44 @@
-"""The controller program common to KRL and RAPID: moves, speeds, arc switching and dwells.
+"""The controller program common to KRL and RAPID: moves, speeds, arc and gas switching, dwells.
 
-:func:`build_program` reads the plan's trajectory (one value of every kind the programs
-need) and chooses the program points (:func:`weldopt.export.geometry.fewest_points`): the air
-phases (approach, retract) as joint moves, the weld as ``LIN``/``CIRC`` moves, with a rest of
-the torch (a dwell, a polyline corner) always a program point.
+:func:`build_program` walks the plan's trajectory as the controller will run it: rests of the
+torch (samples at rest) alternate with motions. A motion in the weld phase, arc on, becomes
+``LIN``/``CIRC`` moves (:func:`weldopt.export.geometry.fewest_points`), each at the path speed
+that keeps the along-seam progress at that seam's travel speed; any other motion (approach,
+retract, the air moves between seams) becomes joint moves. At each rest the arc and gas
+outputs switch as the trajectory's samples do (the timeline's events), with a wait for each
+stretch of the rest between two events. A job's trajectory (several seams, ``seam`` column)
+gives one such weld block per seam.
+
+Exact stops: the first and last points, the end of every weld motion (the plan rests there),
+a rest at which an output switches or from which a weld motion starts. Other points —
+``LIN``/``CIRC`` points inside a weld motion and the via points of the air moves — are
+approximated (KUKA ``C_DIS``/``C_PTP``, ABB zones) unless the zone is 0.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from weldopt.core.seam import Seam
 from weldopt.core.trajectory import Trajectory
+from weldopt.core.weave import Weave
 from weldopt.errors import InputError
 from weldopt.export.geometry import Piece, fewest_points, rotation_angle_rad
 
-__all__ = ["Program", "build_program", "REST_SPEED", "ORIENTATION_TOL_RAD"]
+__all__ = [
+    "Program",
+    "WeldSpec",
+    "Move",
+    "Switch",
+    "Wait",
+    "Note",
+    "build_program",
+    "REST_SPEED",
+    "ORIENTATION_TOL_RAD",
+]
 
 REST_SPEED = 1e-9
 """Joint speed [rad/s] at or below which a sample is at rest."""
@@ -25,100 +47,162 @@ ORIENTATION_TOL_RAD = float(np.radians(0.1))
 
 
 @dataclass(frozen=True)
+class WeldSpec:
+    """What the program needs to know of one seam of the plan.
+
+    Attributes:
+        name: The seam's name, as in ``trajectory.csv``'s ``seam`` column (``""`` for a
+            single-seam plan, whose trajectory has no such column).
+        speed: The travel speed [m/s].
+        seam: The seam's centreline in frame 0 (the robot base), used for the along-seam
+            progress of a woven seam; ``None``: the progress is the TCP's path length.
+        weave: The weave, or ``None``.
+    """
+
+    name: str
+    speed: float
+    seam: Seam | None = None
+    weave: Weave | None = None
+
+
+@dataclass(frozen=True)
+class Move:
+    """One controller move to a program point.
+
+    Attributes:
+        piece: The interpolation (``"ptp"``, ``"lin"``, ``"circ"``) and its samples.
+        exact: Exact stop at its end; else the controller may approximate it (when the
+            vendor's zone for it is > 0).
+        speed: Path speed [m/s] of a ``lin``/``circ``; ``None`` for a ``ptp``.
+        seam: The seam a weld move belongs to (``""`` for air moves and single-seam plans).
+    """
+
+    piece: Piece
+    exact: bool
+    speed: float | None = None
+    seam: str = ""
+
+
+@dataclass(frozen=True)
+class Switch:
+    """Switch an output at a rest.
+
+    Attributes:
+        signal: ``"arc"`` or ``"gas"``.
+        on: The new state.
+        sample: The trajectory sample at which it switches (the first in the new state).
+    """
+
+    signal: str
+    on: bool
+    sample: int
+
+
+@dataclass(frozen=True)
+class Wait:
+    """Stay at rest for ``seconds`` [s] (KUKA ``WAIT SEC``, ABB ``WaitTime``)."""
+
+    seconds: float
+
+
+@dataclass(frozen=True)
+class Note:
+    """A comment line in the program."""
+
+    text: str
+
+
+Step = Move | Switch | Wait | Note
+
+
+@dataclass(frozen=True)
 class Program:
-    """A plan as controller moves.
+    """A plan as controller instructions.
 
     Attributes:
         T_world_tcp: ``(K, 4, 4)`` the TCP of every trajectory sample in the world frame.
         q: ``(K, 6)`` the joint values of every sample [rad].
         t: ``(K,)`` the sample times [s].
-        approach: Joint moves from the first sample to the weld's first sample.
-        weld: ``LIN``/``CIRC`` moves over the weld phase (arc on).
-        retract: Joint moves from the weld's last sample to the last sample.
-        speeds: One travel speed per weld move [m/s]: the path speed that keeps the
-            along-seam progress at the travel speed.
-        dwell_start: Rest at the seam start with the arc on, before moving [s].
-        dwell_end: Rest at the seam end with the arc on, before the arc goes off [s].
-        travel_speed: The plan's travel speed [m/s].
+        steps: The instructions in order: the first is a ``ptp`` to sample 0.
         tolerance: Position tolerance [m].
-        weld_range: ``(first, last)`` sample index of the weld phase.
-        stops: One flag per weld move: its end is a rest of the torch (exact stop).
+        uses_gas: Whether the gas is switched on its own (the plan has gas-only rests); else
+            the arc output alone (the power source runs the gas with it).
+        weld_runs: ``(seam, first, last)`` sample indices of each weld-phase run, in order.
     """
 
     T_world_tcp: np.ndarray
     q: np.ndarray
     t: np.ndarray
-    approach: tuple[Piece, ...]
-    weld: tuple[Piece, ...]
-    retract: tuple[Piece, ...]
-    speeds: tuple[float, ...]
-    dwell_start: float
-    dwell_end: float
-    travel_speed: float
+    steps: tuple[Step, ...]
     tolerance: float
-    weld_range: tuple[int, int]
-    stops: tuple[bool, ...]
+    uses_gas: bool
+    weld_runs: tuple[tuple[str, int, int], ...]
+
+    @property
+    def weld_moves(self) -> tuple[Move, ...]:
+        """The ``lin``/``circ`` moves."""
+        return tuple(s for s in self.steps if isinstance(s, Move) and s.speed is not None)
+
+    @property
+    def n_weld_samples(self) -> int:
+        """Number of trajectory samples in the weld phase."""
+        return sum(b - a + 1 for _, a, b in self.weld_runs)
 
 
-def _rest_runs(moving: np.ndarray, lo: int, hi: int) -> list[int]:
-    """First sample of each run of rest samples in ``[lo, hi]`` (and ``lo``, ``hi``)."""
-    out = {lo, hi}
-    for k in range(lo + 1, hi):
-        if not moving[k] and moving[k - 1]:
-            out.add(k)
-        if not moving[k] and moving[k + 1]:
-            out.add(k)
-    return sorted(out)
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(first, last)`` of each run of True in ``mask``."""
+    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
 def build_program(
     robot: object,
     trajectory: Trajectory,
+    welds: WeldSpec | Sequence[WeldSpec],
     *,
-    travel_speed: float,
     tolerance: float = 1e-4,
     T_world_base: np.ndarray | None = None,
-    seam_s: np.ndarray | None = None,
 ) -> Program:
-    """The program points of a planned trajectory.
+    """The controller instructions of a planned trajectory.
 
     Args:
         robot: The :class:`~weldopt.kinematics.robot.Robot` the plan is for (TCP = its tool).
-        trajectory: The planned trajectory; its weld phase is one run with the arc on.
-        travel_speed: The travel speed [m/s].
+        trajectory: The planned trajectory (one seam, or a job's with its ``seam`` column).
+        welds: The seams: one :class:`WeldSpec` for a single-seam plan, else one per name in
+            the trajectory's ``seam`` column.
         tolerance: Position tolerance of the interpolated path [m]; orientation 0.1 deg.
         T_world_base: ``(4, 4)`` robot base in the world frame (``None``: identity).
-        seam_s: ``(K,)`` along-seam progress [m] of the samples (``None``: the TCP's path
-            length, exact for a seam without weaving).
 
     Returns:
         The program.
 
     Raises:
-        InputError: No weld phase, the arc is not on exactly over it, or a bad tolerance.
+        InputError: No weld, the arc on outside the weld phase or off while welding, an output
+            switching while the torch moves, a seam without a :class:`WeldSpec`, or a bad
+            tolerance.
     """
     if not (np.isfinite(tolerance) and tolerance > 0):
         raise InputError(f"the export tolerance must be a finite number > 0 [m], got {tolerance!r}")
+    specs = (welds,) if isinstance(welds, WeldSpec) else tuple(welds)
     T_wb = np.eye(4) if T_world_base is None else np.asarray(T_world_base, dtype=float)
-    q = trajectory.q
-    T = T_wb @ robot.fk(q, "tcp")  # type: ignore[attr-defined]
+    q, t = np.asarray(trajectory.q), np.asarray(trajectory.t)
+    K = len(t)
+    T_0 = robot.fk(q, "tcp")  # type: ignore[attr-defined]
+    T = T_wb @ T_0
     p, R = T[:, :3, 3], T[:, :3, :3]
-    weld = np.flatnonzero(trajectory.phase == "weld")
-    if len(weld) < 2:
-        raise InputError("the trajectory has no weld phase to export")
-    w0, w1 = int(weld[0]), int(weld[-1])
-    if len(weld) != w1 - w0 + 1:
-        raise InputError(
-            "the plan welds more than one seam (its weld phase is not one run of samples); "
-            "weldopt export writes single-seam plans for now: plan each seam into its own folder"
-        )
-    if not np.array_equal(trajectory.arc_on, trajectory.phase == "weld"):
-        raise InputError(
-            "the arc is not on over the whole weld phase: a [process] timeline with gas-only "
-            "rests (preflow, burnback, postflow) is not exported yet; ignition and crater_fill "
-            "(the arc on at rest) are"
-        )
+    weld = trajectory.phase == "weld"
+    arc, gas = np.asarray(trajectory.arc_on), np.asarray(trajectory.gas)
     moving = np.abs(trajectory.qd).max(axis=1) > REST_SPEED
+    weld_runs = _runs(weld)
+    if not weld_runs or not (weld & moving).any():
+        raise InputError("the trajectory has no weld phase (with motion) to export")
+    names = trajectory.seam if trajectory.seam is not None else np.full(K, "")
+    _check_states(t, weld, arc, gas, moving)
+    uses_gas = bool(np.any(arc != gas))
+    rests = _runs(~moving)
+    if not rests or rests[0][0] != 0 or rests[-1][1] != K - 1:
+        raise InputError("the trajectory does not start and end at rest")
+    dt = trajectory.dt
     tol_rad = ORIENTATION_TOL_RAD
 
     def joint_fit(i: int, j: int) -> tuple[float, float]:
@@ -129,56 +213,193 @@ def build_program(
         e_ori = rotation_angle_rad(Tf[:, :3, :3], R[i : j + 1]).max()
         return float(e_pos), float(e_ori)
 
-    approach = (
-        fewest_points(p, R, [0, w0], tolerance, tol_rad, joint_fit=joint_fit) if w0 > 0 else []
-    )
-    last = len(q) - 1
-    retract = (
-        fewest_points(p, R, [w1, last], tolerance, tol_rad, joint_fit=joint_fit)
-        if last > w1
-        else []
-    )
-    breaks = _rest_runs(moving, w0, w1)
-    pieces = [  # a move between two rests with no motion in between (a dwell) is no move
-        pc
-        for pc in fewest_points(p, R, breaks, tolerance, tol_rad)
-        if moving[pc.start : pc.end + 1].any()
-    ]
-    if not pieces:
-        raise InputError("the trajectory's weld phase has no motion to export")
-    if seam_s is None:
-        step = np.r_[0.0, np.linalg.norm(np.diff(p, axis=0), axis=1)]
-        seam_s = np.cumsum(step)
-    speeds = []
-    for pc in pieces:
-        progress = float(seam_s[pc.end] - seam_s[pc.start])
-        path = _path_length(p, pc)
-        speeds.append(travel_speed * path / progress if progress > 0 else travel_speed)
-    # dwells: the rests at the ends of the weld phase; the start's rest ends on the sample before
-    # the first moving one, the end's runs from the sample after the last moving one to the
-    # retract's first sample
-    first_move = next((k for k in range(w0, w1 + 1) if moving[k]), w1)
-    last_move = next((k for k in range(w1, w0 - 1, -1) if moving[k]), w0)
-    dt = trajectory.dt
-    dwell_start = float(trajectory.t[first_move] - trajectory.t[w0]) - dt
-    dwell_end = float(trajectory.t[w1] - trajectory.t[last_move])
-    dwell_start = dwell_start if dwell_start > 0.5 * dt else 0.0
-    dwell_end = dwell_end if dwell_end > 0.5 * dt else 0.0
+    changes = _changes(arc, gas, uses_gas)
+    steps: list[Step] = [Note("air: joint moves"), Move(Piece("ptp", 0, 0), exact=True)]
+    seam_s: dict[str, np.ndarray] = {}
+    current: str | None = None  # the seam of the weld block we are in (None: in the air)
+    for r, (r0, r1) in enumerate(rests):
+        nxt = rests[r + 1][0] if r + 1 < len(rests) else None
+        welding = nxt is not None and bool(weld[r1 + 1 : nxt].any())
+        switches = [c for c in changes if r0 <= c[0] <= r1 or (c[0] == K and r1 == K - 1)]
+        if switches or welding:
+            _exact(steps)  # I/O and the weld start at an exact stop
+        _rest_steps(steps, t, dt, r0, r1, switches, last=r1 == K - 1)
+        if nxt is None:
+            break
+        if not welding:
+            if current is not None:
+                steps.append(Note("air: joint moves"))
+                current = None
+            for pc in fewest_points(p, R, [r1, nxt], tolerance, tol_rad, joint_fit=joint_fit):
+                steps.append(Move(pc, exact=False))
+            continue
+        name = str(names[r1 + 1 + int(np.argmax(moving[r1 + 1 : nxt]))])
+        spec = _spec(specs, name)
+        if current != name:
+            current = name
+            steps.append(Note(_weld_note(spec)))
+        if name not in seam_s:
+            seam_s[name] = _progress(spec, T_0[:, :3, 3], p)
+        for pc in fewest_points(p, R, [r1, nxt], tolerance, tol_rad):
+            speed = _speed(spec, seam_s[name], p, pc)
+            steps.append(Move(pc, exact=False, speed=speed, seam=name))
+        _exact(steps)  # the plan rests at the end of a weld motion
+    _exact(steps)  # the last point
     return Program(
         T_world_tcp=T,
-        q=np.asarray(q),
-        t=np.asarray(trajectory.t),
-        approach=tuple(approach),
-        weld=tuple(pieces),
-        retract=tuple(retract),
-        speeds=tuple(speeds),
-        dwell_start=dwell_start,
-        dwell_end=dwell_end,
-        travel_speed=float(travel_speed),
+        q=q,
+        t=t,
+        steps=tuple(steps),
         tolerance=float(tolerance),
-        weld_range=(w0, w1),
-        stops=tuple(bool(not moving[pc.end]) or pc.end == w1 for pc in pieces),
+        uses_gas=uses_gas,
+        weld_runs=tuple((str(names[a]), int(a), int(b)) for a, b in weld_runs),
     )
+
+
+def _check_states(
+    t: np.ndarray, weld: np.ndarray, arc: np.ndarray, gas: np.ndarray, moving: np.ndarray
+) -> None:
+    """The timeline the programs can write: arc on exactly while welding, I/O only at rest."""
+    bad = np.flatnonzero(arc & ~weld)
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(f"the arc is on outside the weld phase at sample {k} (t = {t[k]:.4f} s)")
+    bad = np.flatnonzero(weld & moving & ~arc)
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(
+            f"the torch moves with the arc off in the weld phase at sample {k} (t = {t[k]:.4f} s); "
+            "the programs switch the arc only at rests"
+        )
+    bad = np.flatnonzero(arc & ~gas)
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(f"the arc is on without gas at sample {k} (t = {t[k]:.4f} s)")
+    switch = np.flatnonzero((np.diff(arc.astype(int)) != 0) | (np.diff(gas.astype(int)) != 0)) + 1
+    bad = switch[moving[switch]]  # the first sample in the new state must be at rest
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(
+            f"the arc or gas switches while the torch moves at sample {k} (t = {t[k]:.4f} s); "
+            "the programs switch outputs only at rests"
+        )
+
+
+def _changes(arc: np.ndarray, gas: np.ndarray, uses_gas: bool) -> list[tuple[int, str, bool]]:
+    """``(sample, signal, on)`` of each switch, in order; off after the last sample (at ``K``).
+
+    Gas goes on before the arc and off after it.
+    """
+    out: list[tuple[int, str, bool]] = []
+    K = len(arc)
+    for k in range(K + 1):
+        a0, g0 = (bool(arc[k - 1]), bool(gas[k - 1])) if k > 0 else (False, False)
+        a1, g1 = (bool(arc[k]), bool(gas[k])) if k < K else (False, False)
+        if uses_gas and g1 and not g0:
+            out.append((k, "gas", True))
+        if a1 != a0:
+            out.append((k, "arc", a1))
+        if uses_gas and g0 and not g1:
+            out.append((k, "gas", False))
+    return out
+
+
+def _rest_steps(
+    steps: list[Step],
+    t: np.ndarray,
+    dt: float,
+    r0: int,
+    r1: int,
+    switches: list[tuple[int, str, bool]],
+    *,
+    last: bool,
+) -> None:
+    """The switches of a rest ``[r0, r1]`` with the waits between them.
+
+    A rest starts at ``t[r0]`` (the first sample at rest) and ends at ``t[r1]`` (the last);
+    an output switches at the time of its first sample in the new state. The waits of a rest
+    with no switch and no weld around are dropped (the air moves do not stop there).
+    """
+    if not switches and not any(isinstance(s, Move) and s.exact for s in steps[-1:]):
+        return
+    t_prev = t[r0]
+    for k, signal, on in switches:
+        tk = t[k] if k < len(t) else t[-1] + dt
+        _wait(steps, tk - t_prev, dt)
+        steps.append(Switch(signal, on, k))
+        t_prev = tk
+    if not last:
+        _wait(steps, t[r1] - t_prev, dt)
+
+
+def _wait(steps: list[Step], seconds: float, dt: float) -> None:
+    if seconds > 0.5 * dt:
+        steps.append(Wait(float(seconds)))
+
+
+def _exact(steps: list[Step]) -> None:
+    """Make the last move an exact stop."""
+    for i in range(len(steps) - 1, -1, -1):
+        s = steps[i]
+        if isinstance(s, Move):
+            if not s.exact:
+                steps[i] = Move(s.piece, True, s.speed, s.seam)
+            return
+        if isinstance(s, (Switch, Wait)):
+            return  # already behind an I/O step: the move before it is exact
+
+
+def _spec(specs: tuple[WeldSpec, ...], name: str) -> WeldSpec:
+    for s in specs:
+        if s.name == name:
+            return s
+    if len(specs) == 1 and not name:
+        return specs[0]
+    raise InputError(
+        f"the trajectory welds seam {name!r}, which the task does not name; its seams are "
+        f"{', '.join(repr(s.name) for s in specs) or 'none'}"
+    )
+
+
+def _weld_note(spec: WeldSpec) -> str:
+    head = f"weld seam {spec.name!r}: " if spec.name else "weld: "
+    text = head + f"travel speed {spec.speed * 1000:.3f} mm/s"
+    w = spec.weave
+    if w is None:
+        return text
+    text += (
+        f"; weave {w.pattern}, amplitude {w.amplitude * 1000:.3f} mm, frequency "
+        f"{w.frequency:.4g} Hz, wavelength {w.wavelength(spec.speed) * 1000:.3f} mm"
+    )
+    if w.pattern == "trapezoid":
+        text += (
+            f", dwells left {w.dwell_left:.3f} s, right {w.dwell_right:.3f} s, centre "
+            f"{w.dwell_center:.3f} s"
+        )
+    return text + " (written as points within the tolerance)"
+
+
+def _progress(spec: WeldSpec, p_0: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``(K,)`` along-seam progress [m] of every sample.
+
+    A woven seam: the exact projection of the TCP onto the seam's centreline
+    (:func:`weldopt.planning.weld_checks.seam_progress`, in frame 0); otherwise the TCP's
+    path length.
+    """
+    if spec.weave is not None and spec.seam is not None:
+        from weldopt.planning.weld_checks import seam_progress
+
+        return seam_progress(spec.seam, p_0)[0]
+    return np.cumsum(np.r_[0.0, np.linalg.norm(np.diff(p, axis=0), axis=1)])
+
+
+def _speed(spec: WeldSpec, s: np.ndarray, p: np.ndarray, pc: Piece) -> float:
+    """The path speed [m/s] of a weld move that keeps the progress at the travel speed."""
+    if spec.weave is None:
+        return float(spec.speed)
+    progress = abs(float(s[pc.end] - s[pc.start]))
+    path = _path_length(p, pc)
+    return float(spec.speed * path / progress) if progress > 0 else float(spec.speed)
 
 
 def _fractions(q: np.ndarray, i: int, j: int) -> np.ndarray:

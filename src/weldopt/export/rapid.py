@@ -3,9 +3,10 @@
 Air moves are ``MoveAbsJ`` to ``jointtarget``s [deg]; the weld is ``MoveL``/``MoveC`` to
 ``robtarget``s ``[[x,y,z],[q1,q2,q3,q4],[cf1,cf4,cf6,cfx],[9E9,...]]`` [mm, unit quaternion
 ``(w, x, y, z)``] in the work object ``wobjWeld`` (its user frame the world in the robot base),
-``speeddata`` with ``v_tcp`` the travel speed [mm/s], ``SetDO`` for the arc and ``WaitTime``
-for the dwells. Weld points use the zone ``zWeld`` (``pzone_tcp`` = the zone [mm]); rests
-(dwells, corners) and air points are ``fine``.
+``speeddata`` with ``v_tcp`` the travel speed [mm/s], ``SetDO`` for the arc (and the gas, when
+the plan has gas-only rests) and ``WaitTime`` for the dwells. Weld points use the zone
+``zWeld`` (``pzone_tcp`` = the zone [mm]), the air moves' via points ``zAir``; rests (dwells,
+corners), the first and last points and the weld's start and end are ``fine``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from weldopt._io import atomic_path
 from weldopt.export.config import abb_confdata, controller_deg
 from weldopt.export.geometry import quaternion_wxyz
 from weldopt.export.options import ExportOptions
-from weldopt.export.program import Program
+from weldopt.export.program import Note, Program, Switch, Wait
 
 __all__ = ["rapid_text", "write_rapid", "pose_text"]
 
@@ -34,6 +35,13 @@ def pose_text(T: np.ndarray) -> str:
     x = ",".join(_f(v) for v in T[:3, 3] * 1000.0)
     q = ",".join(_f(v) for v in quaternion_wxyz(T[:3, :3]))
     return f"[[{x}],[{q}]]"
+
+
+def _zone(z: float) -> str:
+    """A ``zonedata`` of ``pzone_tcp = z`` [mm], scaled like ABB's predefined zones (z10 ...)."""
+    return (
+        f"[FALSE,{_f(z)},{_f(1.5 * z)},{_f(1.5 * z)},{_f(0.15 * z)},{_f(1.5 * z)},{_f(0.15 * z)}]"
+    )
 
 
 def rapid_text(
@@ -74,31 +82,29 @@ def rapid_text(
             speeds[key] = f"vWeld{len(speeds) + 1}"
         return speeds[key]
 
+    air_zone = "zAir" if options.air_zone_mm > 0 else "fine"
+    gas = options.gas_signal
     body.append(f"SetDO {do}, 0;")
-    body.append("! approach (air): joint moves")
-    if program.approach:
-        body.append(f"MoveAbsJ {joint(program.approach[0].start)}\\NoEOffs, vAir, fine, tWeld;")
-    for pc in program.approach:
-        body.append(f"MoveAbsJ {joint(pc.end)}\\NoEOffs, vAir, fine, tWeld;")
-    if not program.approach:
-        body.append(f"MoveAbsJ {joint(program.weld_range[0])}\\NoEOffs, vAir, fine, tWeld;")
-    body.append("! weld: arc on at the seam start")
-    body.append(f"SetDO {do}, 1;")
-    if program.dwell_start > 0:
-        body.append(f"WaitTime {program.dwell_start:.3f};")
-    for pc, v, stop in zip(program.weld, program.speeds, program.stops, strict=True):
-        z = "fine" if stop else "zWeld"
-        if pc.kind == "circ":
-            via = target(pc.via)
-            body.append(f"MoveC {via}, {target(pc.end)}, {speed(v)}, {z}, {tw};")
+    if program.uses_gas:
+        body.append(f"SetDO {gas}, 0;")
+    for step in program.steps:
+        if isinstance(step, Note):
+            body.append(f"! {step.text}")
+        elif isinstance(step, Wait):
+            body.append(f"WaitTime {step.seconds:.3f};")
+        elif isinstance(step, Switch):
+            body.append(f"SetDO {do if step.signal == 'arc' else gas}, {int(step.on)};")
+        elif step.speed is None:
+            z = "fine" if step.exact else air_zone
+            body.append(f"MoveAbsJ {joint(step.piece.end)}\\NoEOffs, vAir, {z}, tWeld;")
         else:
-            body.append(f"MoveL {target(pc.end)}, {speed(v)}, {z}, {tw};")
-    if program.dwell_end > 0:
-        body.append(f"WaitTime {program.dwell_end:.3f};")
-    body.append(f"SetDO {do}, 0;")
-    body.append("! retract (air): joint moves")
-    for pc in program.retract:
-        body.append(f"MoveAbsJ {joint(pc.end)}\\NoEOffs, vAir, fine, tWeld;")
+            pc = step.piece
+            z = "fine" if step.exact else "zWeld"
+            if pc.kind == "circ":
+                via = target(pc.via)
+                body.append(f"MoveC {via}, {target(pc.end)}, {speed(step.speed)}, {z}, {tw};")
+            else:
+                body.append(f"MoveL {target(pc.end)}, {speed(step.speed)}, {z}, {tw};")
     tool = pose_text(np.asarray(robot.T_6_tcp))  # type: ignore[attr-defined]
     head = [f"MODULE {options.module_name}"]
     head += [f"  ! {c}" for c in comments]
@@ -106,6 +112,11 @@ def rapid_text(
         f"  PERS tooldata tWeld := [TRUE,{tool},[{_f(options.tool_mass_kg)},[0,0,0.001],[1,0,0,0],0,0,0]];",
         f'  TASK PERS wobjdata wobjWeld := [FALSE,TRUE,"",{pose_text(np.linalg.inv(T_wb))},[[0,0,0],[1,0,0,0]]];',
         f"  CONST zonedata zWeld := [FALSE,{_f(zone_mm)},{_f(zone_mm)},{_f(zone_mm)},0.01,{_f(zone_mm)},0.01];",
+        *(
+            [f"  CONST zonedata zAir := {_zone(options.air_zone_mm)};"]
+            if options.air_zone_mm > 0
+            else []
+        ),
         f"  CONST speeddata vAir := [{_f(options.air_speed_mm_s)},500,5000,1000];",
     ]
     head += [f"  CONST speeddata {n} := [{k},500,5000,1000];" for k, n in speeds.items()]

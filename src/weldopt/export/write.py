@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import numpy as np
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import InputError
 from weldopt.export.options import ExportOptions
-from weldopt.export.program import build_program
+from weldopt.export.program import WeldSpec, build_program
 from weldopt.kinematics.robot import Robot
 from weldopt.kinematics.urdf_write import companion_path
 
@@ -70,7 +71,7 @@ def write_export(
     trajectory: Trajectory,
     *,
     branch: str,
-    travel_speed: float,
+    welds: WeldSpec | Sequence[WeldSpec],
     tolerance: float = 1e-4,
     options: ExportOptions | None = None,
     T_world_base: np.ndarray | None = None,
@@ -84,7 +85,8 @@ def write_export(
         robot: The plan's robot (with its tool).
         trajectory: The planned trajectory.
         branch: The plan's IK branch.
-        travel_speed: The travel speed [m/s].
+        welds: The seams' travel speeds (and, for a woven seam, its centreline and weave):
+            one for a single-seam plan, one per seam of a job.
         tolerance: Position tolerance of the controller's interpolation [m].
         options: Vendor choices (``None``: the defaults).
         T_world_base: ``(4, 4)`` robot base in the world (``None``: identity).
@@ -94,7 +96,8 @@ def write_export(
         The files written and the targets that failed (only ``urdf`` can).
 
     Raises:
-        InputError: A bad tolerance, or a trajectory without one arc-on weld phase.
+        InputError: A bad tolerance, or a trajectory the programs cannot follow
+            (:func:`~weldopt.export.program.build_program`).
     """
     from weldopt.export.krl import write_krl
     from weldopt.export.poses import write_poses_csv
@@ -103,13 +106,14 @@ def write_export(
 
     options = options or ExportOptions()
     program = build_program(
-        robot, trajectory, travel_speed=travel_speed, tolerance=tolerance, T_world_base=T_world_base
+        robot, trajectory, welds, tolerance=tolerance, T_world_base=T_world_base
     )
-    w0, w1 = program.weld_range
+    n_moves, n_samples = len(program.weld_moves), program.n_weld_samples
+    seams = len(program.weld_runs)
     head = (
-        f"weldopt export: branch {branch}, travel speed {travel_speed * 1000:.3f} mm/s",
-        f"tolerance {tolerance * 1000:.4f} mm, 0.1 deg: {len(program.weld)} weld moves for "
-        f"{w1 - w0 + 1} weld samples",
+        f"weldopt export: branch {branch}, {seams} seam{'s' if seams > 1 else ''}",
+        f"tolerance {tolerance * 1000:.4f} mm, 0.1 deg: {n_moves} weld moves for "
+        f"{n_samples} weld samples",
         *comments,
     )
     files: list[Path] = []
@@ -139,6 +143,6 @@ def write_export(
     return ExportResult(
         files=tuple(files),
         failed=failed,
-        n_weld_moves=len(program.weld),
-        n_weld_samples=w1 - w0 + 1,
+        n_weld_moves=n_moves,
+        n_weld_samples=n_samples,
     )
