@@ -42,8 +42,13 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(idx[::2], idx[1::2] - 1, strict=True))
 
 
-def circle(a: np.ndarray, v: np.ndarray, b: np.ndarray, n: int = 2000) -> np.ndarray:
-    """``(n, 3)`` points of the circular arc from ``a`` through ``v`` to ``b``."""
+def circle(a: np.ndarray, v: np.ndarray, b: np.ndarray, n: int = 2000):
+    """The circular arc from ``a`` through ``v`` to ``b``.
+
+    Returns:
+        ``(n, 3)`` points of the arc, and ``fraction(X)``: the angle of each point of ``X``
+        ``(M, 3)`` about the centre from ``a``, over the arc's angle.
+    """
     nrm = np.cross(v - a, b - a)
     M = np.array([v - a, b - a, nrm])
     rhs = np.array([(v @ v - a @ a) / 2, (b @ b - a @ a) / 2, nrm @ a])
@@ -54,9 +59,17 @@ def circle(a: np.ndarray, v: np.ndarray, b: np.ndarray, n: int = 2000) -> np.nda
     def ang(x):
         return np.arctan2((x - c) @ e2, (x - c) @ e1) % (2 * np.pi)
 
-    assert ang(v) < ang(b)  # the auxiliary point lies between start and end
-    th = np.linspace(0, ang(b), n)
-    return c + np.linalg.norm(a - c) * (np.cos(th)[:, None] * e1 + np.sin(th)[:, None] * e2)
+    total = ang(b)
+    assert ang(v) < total  # the auxiliary point lies between start and end
+    th = np.linspace(0, total, n)
+    pts = c + np.linalg.norm(a - c) * (np.cos(th)[:, None] * e1 + np.sin(th)[:, None] * e2)
+
+    def fraction(X):
+        a_ = ang(X)
+        a_ = np.where(a_ > (total + 2 * np.pi) / 2, a_ - 2 * np.pi, a_)  # just before the start
+        return np.clip(a_ / total, 0, 1)
+
+    return pts, fraction
 
 
 def poly_distance(X: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -220,11 +233,8 @@ def check_export(folder: Path, tol: float = TOL) -> Checked:
             via = op[1] / 1000.0
             kv = k0 + int(np.argmin(np.linalg.norm(p[k0 : k1 + 1] - via, axis=1)))
             assert np.linalg.norm(p[kv] - via) < 1e-8  # the auxiliary point is a sample too
-            path = circle(p[k0], via, x_end)
-            seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-            s_path = np.r_[0, np.cumsum(seg)]
-            nearest = [int(np.argmin(np.linalg.norm(path - x, axis=1))) for x in p[k0 : k1 + 1]]
-            u = s_path[nearest] / s_path[-1]
+            path, fraction = circle(p[k0], via, x_end)
+            u = fraction(p[k0 : k1 + 1])
         L = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
         # the controller's path within tolerance of the planned one, and back
         assert poly_distance(path[::4], p[k0 : k1 + 1]).max() <= tol * 1.0001

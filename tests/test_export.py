@@ -121,7 +121,8 @@ def test_the_exported_urdf_loads_in_pinocchio_with_the_same_fk(plans):
 @pytest.mark.parametrize("name", ["seam_arc", "dwell", "job_speeds"])
 def test_ros_yaml_equals_trajectory_csv(plans, name):
     traj, _, task = _plan_data(plans[name])
-    msg = yaml.safe_load((plans[name] / "export" / "trajectory.yaml").read_text())
+    text = (plans[name] / "export" / "trajectory.yaml").read_text()
+    msg = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))  # a YAML parser
     assert msg["joint_names"] == list(task.robot.joint_names)
     pts = msg["points"]
     assert len(pts) == len(traj)

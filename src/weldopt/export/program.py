@@ -291,10 +291,11 @@ def _changes(arc: np.ndarray, gas: np.ndarray, uses_gas: bool) -> list[tuple[int
     Gas goes on before the arc and off after it.
     """
     out: list[tuple[int, str, bool]] = []
-    K = len(arc)
-    for k in range(K + 1):
-        a0, g0 = (bool(arc[k - 1]), bool(gas[k - 1])) if k > 0 else (False, False)
-        a1, g1 = (bool(arc[k]), bool(gas[k])) if k < K else (False, False)
+    A = np.r_[False, arc.astype(bool), False]  # off before the first sample and after the last
+    G = np.r_[False, gas.astype(bool), False]
+    for i in np.flatnonzero((A[1:] != A[:-1]) | (G[1:] != G[:-1])):
+        k = int(i)
+        a0, g0, a1, g1 = bool(A[k]), bool(G[k]), bool(A[k + 1]), bool(G[k + 1])
         if uses_gas and g1 and not g0:
             out.append((k, "gas", True))
         if a1 != a0:

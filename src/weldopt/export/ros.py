@@ -49,7 +49,9 @@ def write_trajectory_yaml(
     import yaml
 
     data = joint_trajectory_dict(joint_names, trajectory)
+    # libyaml's emitter when PyYAML has it (the same YAML, some 10 times faster)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
     with atomic_path(path) as tmp, open(tmp, "w") as fh:
         fh.write("# trajectory_msgs/msg/JointTrajectory, written by weldopt\n")
-        yaml.safe_dump(data, fh, default_flow_style=None, sort_keys=False, width=1000)
+        yaml.dump(data, fh, Dumper=dumper, default_flow_style=None, sort_keys=False, width=1000)
     return Path(path)
