@@ -13,8 +13,8 @@ The definitions (cited in ``docs/export.md``):
   + (axis 5 negative)``, 0..7.
 
 The wrist point is the origin of MDH frame 5 (on axes 4, 5 and 6 of a spherical wrist). The
-controller's angles are the model's joint values in degrees times the joint's direction
-(``robot.direction`` when the robot has one, else +1).
+controller's angles are weldopt's joint values in degrees: each row's ``direction`` is already
+folded into the MDH transform (``q_model = direction q + theta_offset``).
 """
 
 from __future__ import annotations
