@@ -152,7 +152,15 @@ def test_urdf_mesh_collision_is_read_and_measured(tmp_path: Path) -> None:
     assert compared >= 8
 
 
-def test_urdf_with_a_missing_collision_mesh_names_it(tmp_path: Path) -> None:
+@pytest.mark.parametrize("content", [None, "not a mesh at all"])
+def test_urdf_with_a_missing_or_bad_collision_mesh_names_it(
+    tmp_path: Path, content: str | None
+) -> None:
+    if content is not None:
+        (tmp_path / "gone.stl").write_text(content)
     mesh = '<collision><geometry><mesh filename="gone.stl"/></geometry></collision>'
-    with pytest.raises(RobotFileError, match="collision"):
+    with pytest.raises(RobotFileError) as err:
         weldopt.load_robot(_urdf_with(tmp_path, "link_4", mesh))
+    msg = str(err.value)
+    assert "collision" in msg and "gone.stl" in msg
+    assert "\n" not in msg and ".cpp" not in msg  # one line, without the loader's C++ location

@@ -100,8 +100,10 @@ def collision_shapes(
             model, str(path), pin.GeometryType.COLLISION, package_dirs=_package_dirs(path)
         )
     except (RuntimeError, ValueError, OSError) as exc:
+        text = str(exc)  # coal's loader adds its C++ file, function and line before "message:"
+        why = " ".join(text.split("message:", 1)[-1].split())
         raise RobotFileError(
-            path, "collision", f"its collision elements cannot be read: {exc}"
+            path, "collision", f"its collision elements cannot be read: {why}"
         ) from None
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
