@@ -164,3 +164,15 @@ def test_a_study_worker_caches_the_clearance_nlp_apart_from_the_plain_one() -> N
     plain = nlp_for(task.robot, samples, task.optimize, 0)
     assert (kept.clearance_slots, plain.clearance_slots) == (3, 0)
     assert nlp_for(task.robot, samples, task.optimize, 3).solver is kept.solver  # reused
+
+
+def test_measure_gives_the_distances_linearize_measures(tmp_path: Path) -> None:
+    from weldopt.planning.seam_clearance import linearize, measure
+
+    task = load_task(_write(tmp_path, _task_text(Z_CLEARABLE, 20.0)))
+    assert task.job is not None
+    clearance = SeamClearance(build_collision_model(task.robot, task.job.cell), 0.05)
+    q = np.asarray(task.robot.home) + np.random.default_rng(2).uniform(-0.3, 0.3, (5, 6))
+    d = measure(clearance, q)
+    assert len(d) > 5 * len(clearance.model.pairs)  # the approach and retract lines too
+    np.testing.assert_allclose(d, linearize(clearance, q)[1], atol=1e-12)

@@ -22,7 +22,7 @@ from weldopt.core.trajectory import Trajectory
 from weldopt.errors import WeldoptError
 from weldopt.planning.air_moves import AirMove, air_move
 from weldopt.planning.collision import CollisionFound, build_collision_model, check_motion
-from weldopt.planning.seam_clearance import CLEARANCE_SLOTS, SeamClearance
+from weldopt.planning.seam_clearance import SeamClearance, clearance_slots
 from weldopt.planning.sequence import best_order
 from weldopt.planning.time_law import joint_move
 from weldopt.planning.travel_speed import with_margin
@@ -172,7 +172,7 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model, nlp=None):  
             seam=seam,
             home=timing.home,
             clearance=SeamClearance(model, float(timing.standoff)),
-            problem=None if nlp is None else nlp(samples, _slots(optimize)),
+            problem=None if nlp is None else nlp(samples, clearance_slots(optimize.orientation)),
         )
         try:
             check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
@@ -190,7 +190,6 @@ def _plan_piece(robot, js, rev, workpiece, optimize, timing, model, nlp=None):  
         timed = time_parametrize(
             robot, plan.path, plan.travel, timing, workpiece, seam=seam, frame="tcp", step=js.step
         )
-
         ver = verify_trajectory(
             robot,
             timed.trajectory,
@@ -388,11 +387,6 @@ def plan_job(
         compute_time_s=_time.perf_counter() - t_wall,
         plans=tuple(pieces[s] for s in tour),
     )
-
-
-def _slots(optimize: OptimizeOptions) -> int:
-    """The clearance rows per sample :func:`plan_seam` builds a job's seam NLP with."""
-    return CLEARANCE_SLOTS if optimize.orientation == "tool_axis" else 0
 
 
 def _between(a: str, b: str) -> str:

@@ -46,15 +46,24 @@ __all__ = [
     "ACTIVATION_M",
     "BUFFER_M",
     "CLEARANCE_SLOTS",
+    "clearance_slots",
     "MAX_ROUNDS",
     "SeamClearance",
     "keep_clearance",
     "linearize",
+    "measure",
     "shortfall",
 ]
 
 CLEARANCE_SLOTS = 3
 """Linear clearance constraints per sample (the closest pairs)."""
+
+
+def clearance_slots(orientation: str) -> int:
+    """The clearance rows per sample a seam NLP with a cell gets: ``tool_axis`` has the freedom."""
+    return CLEARANCE_SLOTS if orientation == "tool_axis" else 0
+
+
 LINE_POINTS = 4
 """Points checked along each of the approach and retract lines (at a quarter of the stand-off
 apart, as the time law samples them at least)."""
@@ -93,7 +102,7 @@ class SeamClearance:
 
 
 def _line_gradients(
-    model: CollisionModel, q_end: np.ndarray, standoff: float
+    model: CollisionModel, q_end: np.ndarray, standoff: float, *, gradients: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """Distances along the approach/retract line at a seam end, and their gradients in ``q_end``.
 
@@ -104,7 +113,8 @@ def _line_gradients(
 
     Returns:
         ``(M,)`` distances [m] and ``(M, 6)`` gradients [m/rad] over the line's points and the
-        pairs (empty when the line cannot be solved: the time law reports that itself).
+        pairs (empty when the line cannot be solved: the time law reports that itself; the
+        gradients also without ``gradients``).
     """
     from weldopt.errors import WeldoptError
     from weldopt.planning.lines import line_path
@@ -117,6 +127,8 @@ def _line_gradients(
     except WeldoptError:
         return np.zeros(0), np.zeros((0, 6))
     q_line, lam = line.q[1:], line.s[1:]
+    if not gradients:
+        return model.distances(q_line).ravel(), np.zeros((0, 6))
     d, G = model.distance_gradients(q_line)
     J0 = robot.geometric_jacobian(q_end, "tcp")
     skew = np.array([[0.0, -z[2], z[1]], [z[2], 0.0, -z[0]], [-z[1], z[0], 0.0]])
@@ -169,6 +181,16 @@ def linearize(
     return Linearization(rows, lower), np.concatenate(measured)
 
 
+def measure(clearance: SeamClearance, q: np.ndarray) -> np.ndarray:
+    """Every distance :func:`linearize` measures at a path [m], flat, without the gradients."""
+    measured = [clearance.model.distances(q).ravel()]
+    if clearance.standoff > 0.0:
+        for k in {0, len(q) - 1}:
+            dl, _ = _line_gradients(clearance.model, q[k], clearance.standoff, gradients=False)
+            measured.append(dl)
+    return np.concatenate(measured)
+
+
 def shortfall(d: np.ndarray, margin: float) -> float:
     """The merit of a path: ``Σ max(0, margin - d)`` over every sample and pair [m]."""
     return float(np.maximum(margin - d, 0.0).sum())
@@ -203,11 +225,13 @@ def keep_clearance(
         ``extras`` gains ``clearance_rounds`` and ``seam_min_distance_m``.
     """
     model = clearance.model
-    best = path
-    lin, d = linearize(clearance, best.q, slots=problem.clearance_slots)
+    best, d = path, measure(clearance, path.q)
+    lin = None  # the constraints at ``best``, linearised when a step from it is tried
     radius = TRUST_START_RAD
     rounds = stalled = 0
     while d.size and d.min() < model.margin and rounds < MAX_ROUNDS and radius >= TRUST_MIN_RAD:
+        if lin is None:
+            lin, _ = linearize(clearance, best.q, slots=problem.clearance_slots)
         rounds += 1
         trial = solve_seam_nlp(
             problem,
@@ -222,10 +246,10 @@ def keep_clearance(
             trust=(best.q - radius, best.q + radius),
         )
         if trial.ok:
-            lin_t, d_t = linearize(clearance, trial.q, slots=problem.clearance_slots)
+            d_t = measure(clearance, trial.q)
             before, after = shortfall(d, model.margin), shortfall(d_t, model.margin)
             if after < before:  # closer to clear: keep it, and allow a longer step
-                best, lin, d = trial, lin_t, d_t
+                best, lin, d = trial, None, d_t
                 radius = min(2.0 * radius, TRUST_MAX_RAD)
                 stalled = stalled + 1 if after > (1.0 - STALL_FRACTION) * before else 0
                 if stalled == STALL_ROUNDS:

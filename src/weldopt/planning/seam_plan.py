@@ -14,7 +14,7 @@ from weldopt.core.seam import SeamSamples
 from weldopt.errors import Infeasible, InputError, SolverFailed, Unreachable
 from weldopt.kinematics.ik_closed_form import BRANCHES
 from weldopt.planning.branches import BranchReport, seed_branches
-from weldopt.planning.seam_clearance import CLEARANCE_SLOTS, SeamClearance, keep_clearance
+from weldopt.planning.seam_clearance import SeamClearance, clearance_slots, keep_clearance
 from weldopt.planning.seam_nlp import (
     EULER_SWITCH_COS,
     OptimizeOptions,
@@ -258,7 +258,7 @@ def plan_seam(
         for s in chosen:
             check_travel_speed(samples, s.q, speed, robot.limits, seam)
     formulation = choose_formulation(options.orientation, samples)
-    slots = CLEARANCE_SLOTS if clearance is not None and formulation == "tool_axis" else 0
+    slots = clearance_slots(options.orientation) if clearance is not None else 0
     if (
         problem is None
         or problem.n_samples != len(samples)
