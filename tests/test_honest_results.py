@@ -140,6 +140,40 @@ def test_static_torques_are_gravity_by_pinocchio_and_by_the_potential_energy(rob
     np.testing.assert_allclose(ver.peak_torque, np.abs(g_fd), atol=1e-6 * np.abs(g_fd).max())
 
 
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_batched_torques_are_m_qdd_plus_h_at_every_sample(robot, rng, batched, monkeypatch):
+    """joint_torques (all samples in one rneaInParallel call; or one rnea call per sample, for
+    a Pinocchio built without OpenMP) against M(q) qdd + h(q, qd) by CRBA and the non-linear
+    effects, sample by sample, on random states."""
+    from weldopt.planning.torques import joint_torques
+
+    if not batched:
+        monkeypatch.delattr(pin, "rneaInParallel")
+
+    K = 50
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    q = rng.uniform(lo, hi, (K, 6)) * 0.9
+    qd = rng.uniform(-1.0, 1.0, (K, 6)) * robot.limits.velocity
+    qdd = rng.uniform(-1.0, 1.0, (K, 6)) * robot.limits.acceleration
+    traj = Trajectory(
+        t=np.arange(K) * 0.004,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        phase=np.array(["air"] * K),
+        arc_on=np.zeros(K, dtype=bool),
+    )
+    got = joint_torques(robot, traj)
+    model, data = robot.model, robot.model.createData()
+    for k in range(K):
+        M = pin.crba(model, data, q[k])
+        M = np.triu(M) + np.triu(M, 1).T
+        tau = M @ qdd[k] + pin.nonLinearEffects(model, data, q[k], qd[k])
+        np.testing.assert_allclose(got.tau[k], tau, rtol=1e-10, atol=1e-10 * np.abs(tau).max())
+    absmax = np.abs(got.tau).max(axis=0)
+    np.testing.assert_array_equal(got.ratio, absmax / robot.limits.effort)
+
+
 @pytest.mark.parametrize("name", ["seam_line", "seam_l", "seam_arc", "seam_torch"])
 def test_the_certified_plans_stay_within_their_effort_limits(name):
     task, path, plan = planned(name)

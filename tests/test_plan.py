@@ -193,6 +193,58 @@ def test_branch_report_explains_every_unusable_branch():
 
 @pytest.mark.parametrize(
     ("formulation", "slots"),
+    [("euler_zyx", 0), ("rotation_matrix", 0), ("tool_axis", 0), ("tool_axis", 3)],
+)
+def test_the_assembled_constraint_jacobian_equals_casadis_and_finite_differences(
+    formulation, slots, robot
+):
+    """The Jacobian IPOPT gets (block-assembled) against CasADi's AD of the NLP's constraint
+    expression, entry by entry and in its pattern, and against central differences of g."""
+    import casadi as ca
+
+    from weldopt.planning.seam_nlp import _params
+
+    task = load_task(EXAMPLES / "seam_arc.toml")
+    smp = task.samples()
+    N = len(smp)
+    prob = build_seam_nlp(task.robot, N, formulation, clearance_slots=slots)
+    x, p, g = (prob.problem[k] for k in ("x", "p", "g"))
+    reference = ca.Function("ref", [x, p], [g, ca.jacobian(g, x)])
+    rng = np.random.default_rng(5)
+    seed = seam_plan_of(task).path.q
+    P = _params(prob, smp, task.workpiece.normal)
+    pv = np.concatenate(
+        [
+            P.ravel(order="F"),
+            seed.T.ravel(order="F"),
+            1 / np.diff(smp.s),
+            [0.8, 0.05],
+            rng.standard_normal(6 * N * slots),
+        ]
+    )
+    for _ in range(2):
+        q = (seed + 0.05 * rng.standard_normal(seed.shape)).ravel()
+        xv = np.concatenate([q, rng.uniform(0.0, 0.01, N * slots)])
+        g_got, J_got = prob.jacobian(xv, pv)
+        g_ref, J_ref = reference(xv, pv)
+        np.testing.assert_array_equal(g_got.full(), g_ref.full())
+        A, B = J_got.full(), J_ref.full()
+        assert A.shape == B.shape == (g.numel(), x.numel())
+        assert np.abs(A - B).max() <= 1e-12 * np.abs(B).max()
+        # every entry CasADi finds non-zero is in the assembled pattern
+        pattern = np.zeros(A.shape, dtype=bool)
+        r, c = J_got.sparsity().get_triplet()
+        pattern[r, c] = True
+        assert not np.any((B != 0) & ~pattern)
+        # central differences of g along a random direction
+        d = rng.standard_normal(xv.size)
+        h = 1e-6
+        fd = (reference(xv + h * d, pv)[0].full() - reference(xv - h * d, pv)[0].full()) / (2 * h)
+        np.testing.assert_allclose(A @ d, fd.ravel(), atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize(
+    ("formulation", "slots"),
     [("euler_zyx", 0), ("rotation_matrix", 0), ("tool_axis", 0), ("tool_axis", 2)],
 )
 def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, slots, robot):

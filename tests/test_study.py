@@ -429,3 +429,77 @@ def test_study_points_of_a_cell_job_equal_the_full_plan_of_each_point(
     # the study's two feasible points shared one NLP, built once (by the cache: the references
     # build theirs in plan_seam, which this count does not see)
     assert len(built) == 1
+
+
+def test_a_worker_reads_a_robot_file_once_and_again_when_it_changes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """cached_robot: the same object while the file's bytes are the same, a new robot with the
+    new values once the file is edited; a bundled name is kept by name; a missing file is the
+    loader's error, not a cached one."""
+    import weldopt.study.point as point
+    from weldopt.errors import RobotFileError
+    from weldopt.resources import robot_path
+
+    monkeypatch.setattr(point, "_ROBOT_CACHE", {})
+    f = tmp_path / "arm.toml"
+    text = robot_path("simsys6").read_text()
+    f.write_text(text)
+    a = point.cached_robot(f)
+    assert point.cached_robot(f) is a
+    assert a.limits.velocity[0] == 3.0
+    f.write_text(text.replace("velocity = 3.0", "velocity = 2.5", 1))
+    b = point.cached_robot(f)
+    assert b is not a and b.limits.velocity[0] == 2.5
+    assert point.cached_robot("simsys6") is point.cached_robot("simsys6")
+    with pytest.raises(RobotFileError, match="nope.toml"):
+        point.cached_robot(tmp_path / "nope.toml")
+    # a study point planned with the cached robot is the point planned from the file
+    task = tmp_path / "job.toml"
+    task.write_text(TASK.format(y_end=0.2, speed=0.1).replace('"simsys6"', '"arm.toml"'))
+    data = tomllib.loads(task.read_text())
+    row = point.evaluate_point(data, task)
+    ref = plan_task(load_task(task))
+    assert row["status"] == "ok" and row["cycle_time_s"] == ref.report["timing"]["duration_s"]
+    assert point.cached_robot(f) is b  # the point used (and kept) the edited file's robot
+
+
+def _worker_settings() -> dict[str, object]:
+    import os
+
+    import dask
+
+    from weldopt.study.runner import QUIET_CLUSTER
+
+    return {
+        "MALLOC_TRIM_THRESHOLD_": os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+        **{k: dask.config.get(k) for k in QUIET_CLUSTER},
+    }
+
+
+def test_the_embedded_clusters_workers_run_without_malloc_trimming_and_quiet_monitors(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """What local_cluster promises, read inside the worker process (not from our own config),
+    also in a process where an earlier Dask cluster left MALLOC_TRIM_THRESHOLD_ behind (a
+    nanny writes it into its own process's environment); that value is put back after."""
+    import os
+
+    from distributed import Client
+
+    from weldopt.study.runner import local_cluster
+
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        (got,) = client.run(_worker_settings).values()
+        assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"
+    assert got["MALLOC_TRIM_THRESHOLD_"] is None  # Dask's nanny sets it to 65536 by default
+    assert got["OMP_NUM_THREADS"] == "1"  # Dask's other settings are kept
+    assert got["distributed.worker.profile.enabled"] is False
+    for k in (
+        "admin.tick.interval",
+        "admin.system-monitor.interval",
+        "worker.memory.monitor-interval",
+    ):
+        assert got[f"distributed.{k}"] == "1s"

@@ -240,12 +240,12 @@ def test_malformed_trajectories_are_input_errors():
 
 
 def test_the_time_laws_poses_shared_with_the_verification_are_the_samples_fk():
-    """TimedPlan.tcp against the explicit MDH product (a second FK), and the verification with
+    """TimedPlan.tcp (the batched MDH product) against Pinocchio's FK, and the verification with
     it equal to the one computing its own FK; a pose array of the wrong shape is refused."""
     task, path, plan = planned("seam_l")
     tr = plan.trajectory
     assert plan.tcp is not None and not plan.tcp.flags.writeable
-    np.testing.assert_allclose(plan.tcp, task.robot.fk_explicit(tr.q, task.frame), atol=1e-12)
+    np.testing.assert_allclose(plan.tcp, task.robot.fk(tr.q, task.frame), atol=1e-12)
     kw = dict(samples=path.samples, speed=task.speed, workpiece=task.workpiece, frame=task.frame)
     own = verify_trajectory(task.robot, tr, **kw)
     shared = verify_trajectory(task.robot, tr, tcp=plan.tcp, **kw)
@@ -255,3 +255,40 @@ def test_the_time_laws_poses_shared_with_the_verification_are_the_samples_fk():
     assert verify_trajectory(task.robot, tr, tcp=moved, **kw).seam_error > 0.9e-3
     with pytest.raises(InputError, match="tcp must be"):
         verify_trajectory(task.robot, tr, tcp=plan.tcp[1:], **kw)
+
+
+def _polyline_distance(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance to every segment of the polyline, the smallest (brute force)."""
+    a, ab = poly[:-1], np.diff(poly, axis=0)
+    ap = points[:, None, :] - a
+    u = np.clip((ap * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+    return np.linalg.norm(ap - u[..., None] * ab, axis=-1).min(axis=1)
+
+
+@pytest.mark.parametrize("shape", ["line", "corner", "arc", "zigzag"])
+def test_the_seam_distance_is_the_distance_to_the_polyline_near_it_and_never_less_far_off(
+    shape, rng
+):
+    from weldopt.planning.tcp_path import segment_distances
+
+    h = 0.002  # a seam's step
+    s = np.arange(0.0, 0.2 + h / 2, h)
+    if shape == "line":
+        poly = np.c_[s, 0.3 * s, np.zeros_like(s)]
+    elif shape == "corner":  # 90 degrees at s = 0.1
+        poly = np.c_[np.minimum(s, 0.1), np.maximum(s - 0.1, 0.0), np.zeros_like(s)]
+    elif shape == "arc":  # radius 0.05 m
+        poly = np.c_[0.05 * np.cos(s / 0.05), 0.05 * np.sin(s / 0.05), 0.01 * s]
+    else:  # sharp 120-degree turns every 2 cm
+        tri = np.abs((s / 0.02) % 2.0 - 1.0) * 0.02 * np.sqrt(3.0)
+        poly = np.c_[s, tri, np.zeros_like(s)]
+    # TCP points near the seam: within half a step of a point on it
+    j = rng.integers(0, len(poly) - 1, 4000)
+    on = poly[j] + rng.uniform(0, 1, (4000, 1)) * (poly[j + 1] - poly[j])
+    near = on + rng.normal(0.0, 1.0, (4000, 3)) * (0.25 * h)
+    np.testing.assert_allclose(
+        segment_distances(near, poly), _polyline_distance(near, poly), rtol=0, atol=1e-15
+    )
+    # anywhere: never nearer than the polyline is
+    far = rng.uniform(-0.1, 0.3, (4000, 3))
+    assert np.all(segment_distances(far, poly) >= _polyline_distance(far, poly) - 1e-15)

@@ -158,7 +158,9 @@ def load_task(path: str | Path | None = None) -> Task:
     return task_from_data(read_toml(path, TaskFileError), path)
 
 
-def task_from_data(data: dict, path: Path) -> Task:
+def task_from_data(
+    data: dict, path: Path, *, robot_loader: Callable[[str | Path], Robot] = load_robot
+) -> Task:
     """Build and validate a task from a task file's parsed TOML data.
 
     Every check of :func:`load_task` applies (it reads the file and calls this); a study
@@ -168,6 +170,9 @@ def task_from_data(data: dict, path: Path) -> Task:
         data: The parsed TOML (as :func:`tomllib.loads` returns it).
         path: The file the data stands for: errors name it, and a relative ``robot`` is
             resolved against its folder.
+        robot_loader: Reads the ``robot`` (a file or a bundled name) into a robot; default
+            :func:`~weldopt.kinematics.robot_file.load_robot`. A study's worker passes one that
+            keeps the robots it has read (:func:`weldopt.study.point.cached_robot`).
 
     Returns:
         The task (``path`` as given).
@@ -176,7 +181,7 @@ def task_from_data(data: dict, path: Path) -> Task:
         TaskFileError: A value is missing or malformed; the message names the file and field.
     """
     top = Table(data, path, "", TaskFileError)
-    robot = _robot(top, path)
+    robot = _robot(top, path, robot_loader)
     top.string("name", default="")
     top.string("description", default="")
     job = None
@@ -435,11 +440,11 @@ def _weave(t: Table | None, speed: float, step: float) -> Weave | None:
     return w
 
 
-def _robot(top: Table, path: Path) -> Robot:
+def _robot(top: Table, path: Path, loader: Callable[[str | Path], Robot]) -> Robot:
     ref = top.string("robot")
     candidate = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
     try:
-        return load_robot(candidate if candidate.suffix or candidate.exists() else ref)
+        return loader(candidate if candidate.suffix or candidate.exists() else ref)
     except RobotFileError as exc:
         raise top.fail("robot", str(exc)) from None
 

@@ -25,8 +25,8 @@ joint, since ``T_{i-1,i}(q) = mdh_transform(row, 0) rotZ(direction q)``: a revol
 the NLP (:mod:`weldopt.planning.seam_nlp`, through :func:`fk_mdh`) and the viewer's link frames.
 :func:`fk_mdh_columns` is the same product applied factor by factor to the columns of ``R`` for
 large batches in a joint-first layout (the FK residuals of the batched closed-form IK, where it
-is cheaper than multiplying ``(8, N, 4, 4)`` matrices); ``tests/test_mdh.py`` holds the two
-equal to round-off.
+is cheaper than multiplying ``(8, N, 4, 4)`` matrices; :func:`fk_mdh_batch` gives its result as
+``(N, 4, 4)`` poses, for a trajectory's); ``tests/test_mdh.py`` holds them equal to round-off.
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ __all__ = [
     "fk_mdh",
     "fk_mdh_frames",
     "fk_mdh_columns",
+    "fk_mdh_batch",
     "is_casadi",
 ]
 
@@ -238,3 +239,27 @@ def fk_mdh_columns(
         p = [p[i] + sum(R[i][k] * Tt[k, 3] for k in range(3)) for i in range(3)]
         R = [[sum(R[i][k] * Tt[k, j] for k in range(3)) for j in range(3)] for i in range(3)]
     return R, p
+
+
+def fk_mdh_batch(
+    rows: Sequence[MDHRow], q: np.ndarray, T_6_tcp: np.ndarray | None = None
+) -> np.ndarray:
+    """Poses of a batch by :func:`fk_mdh_columns`, as ``(N, 4, 4)`` transforms.
+
+    Args:
+        rows: The ``n`` MDH rows.
+        q: ``(N, n)`` joint values [rad].
+        T_6_tcp: ``(4, 4)`` tool pose in the last frame, or None for the last frame itself.
+
+    Returns:
+        ``(N, 4, 4)`` poses ``T_0_n`` (``T_0_n T_6_tcp`` with a tool).
+    """
+    q = np.asarray(q, dtype=float)
+    R, p = fk_mdh_columns(rows, np.ascontiguousarray(q.T), T_6_tcp)
+    out = np.zeros((q.shape[0], 4, 4))
+    for i in range(3):
+        for j in range(3):
+            out[:, i, j] = R[i][j]
+        out[:, i, 3] = p[i]
+    out[:, 3, 3] = 1.0
+    return out

@@ -28,7 +28,7 @@ from weldopt.kinematics import ik_closed_form, ik_iterative
 from weldopt.kinematics.ik_closed_form import IKBatch, IKSolutions
 from weldopt.kinematics.ik_iterative import IterativeIKResult
 from weldopt.kinematics.link_shapes import LinkShape
-from weldopt.kinematics.mdh import MDHRow, as_rows, fk_mdh, mdh_transform
+from weldopt.kinematics.mdh import MDHRow, as_rows, fk_mdh, fk_mdh_batch, mdh_transform
 
 if TYPE_CHECKING:
     import pinocchio
@@ -425,11 +425,18 @@ class Robot:
         """Forward kinematics by the explicit product of the MDH matrices (vectorised numpy).
 
         A second formulation of :meth:`fk`, independent of Pinocchio; same arguments and shapes.
+        A batch is computed factor by factor on the columns of ``R``
+        (:func:`~weldopt.kinematics.mdh.fk_mdh_batch`): 3.4 ms for ~10,900 poses, where
+        :meth:`fk` spends 2.7 us per pose calling Pinocchio from Python (30 ms); the time law
+        takes its trajectory's poses from here (:attr:`weldopt.planning.timeline.TimedPlan.tcp`).
         """
         qa = self._q(q)
-        T = fk_mdh(self.rows, qa)
         self.frame_id(frame)  # validates the name
-        return T if frame in ("flange", "6") else T @ self.T_6_tcp
+        tool = None if frame in ("flange", "6") else self.T_6_tcp
+        if qa.ndim == 1:
+            T = fk_mdh(self.rows, qa)
+            return T if tool is None else T @ tool
+        return fk_mdh_batch(self.rows, qa, tool)
 
     def operational(self, q: object, frame: str = "flange") -> np.ndarray:
         """Operational coordinates ``X = (x, y, z, alpha, beta, gamma)``.

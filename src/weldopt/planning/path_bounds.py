@@ -194,11 +194,15 @@ def _ramp_bounds(sup: np.ndarray, limits: JointLimits, v: float) -> tuple[float,
     a_free = float(np.min(limits.acceleration[moving] / m1[moving]))
     best = (math.inf, 0.0, 0.0)
     if a_max > _MIN_BUDGET * a_free:  # else: rounding, not a usable budget
-        for a in a_max * np.arange(1, _A_CANDIDATES + 1) / _A_CANDIDATES:
-            jj = float(np.min((jerk_budget - 3.0 * m2 * v * a)[moving] / m1[moving]))
-            t = _ramp_time(v, float(a), jj)
+        cands = a_max * np.arange(1, _A_CANDIDATES + 1) / _A_CANDIDATES
+        # the jerk budget left at each candidate acceleration, all candidates at once
+        jjs = np.min(
+            (jerk_budget[moving] - 3.0 * m2[moving] * v * cands[:, None]) / m1[moving], axis=1
+        )
+        for a, jj in zip(cands.tolist(), jjs.tolist(), strict=True):
+            t = _ramp_time(v, a, jj)
             if t < best[0]:
-                best = (t, float(a), jj)
+                best = (t, a, jj)
     return best
 
 

@@ -12,6 +12,7 @@ from weldopt.ceilings import MAX_SOLVER_ITERATIONS
 from weldopt.core.seam import SeamSamples
 from weldopt.core.tolerances import LIMIT_SLACK
 from weldopt.planning.seam_hessian import lagrangian_hessian
+from weldopt.planning.seam_jacobian import constraint_jacobian
 
 if TYPE_CHECKING:
     import casadi
@@ -117,6 +118,8 @@ class SeamNLP:
         problem: The NLP's expressions ``{"x", "p", "f", "g"}`` (CasADi MX).
         clearance_slots: ``C``: linear clearance constraints per sample
             (:class:`Linearization`), inactive unless a solve passes them.
+        jacobian: The constraints and their Jacobian given to IPOPT,
+            ``(x, p) -> (g, jac_g_x)`` (:func:`~weldopt.planning.seam_jacobian.constraint_jacobian`).
     """
 
     robot: object
@@ -127,6 +130,7 @@ class SeamNLP:
     hessian: object = None
     problem: dict = field(default_factory=dict)
     clearance_slots: int = 0
+    jacobian: object = None
 
 
 @dataclass(frozen=True)
@@ -277,6 +281,7 @@ def build_seam_nlp(
         "g": ca.vertcat(ca.vec(G), ca.vec(D), *rows),
     }
     hess = lagrangian_hessian(g1, nlp, X, P, inv_ds, w)
+    jac = constraint_jacobian(g1, nlp, X, P, Cs, slots)
     opts: dict[str, bool | int | float | str | ca.Function] = {
         "print_time": False,
         "ipopt.print_level": 0,
@@ -286,9 +291,12 @@ def build_seam_nlp(
         "ipopt.tol": float(tol),
         "ipopt.constr_viol_tol": float(tol),
         "hess_lag": hess,
+        "jac_g": jac,
     }
     solver = ca.nlpsol("seam", "ipopt", nlp, opts)
-    return SeamNLP(robot, N, formulation, solver, time.perf_counter() - t0, hess, nlp, slots)
+    return SeamNLP(
+        robot, N, formulation, solver, time.perf_counter() - t0, hess, nlp, slots, jacobian=jac
+    )
 
 
 def _seam_frame(

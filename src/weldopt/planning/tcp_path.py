@@ -45,29 +45,29 @@ the travel speed, when its ramps are very soft)."""
 
 
 def segment_distances(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance of points ``(K, 3)`` to the polyline ``(N, 3)`` (segments of 4 nearest vertices)."""
+    """Distance of points ``(K, 3)`` to the polyline ``(N, 3)``: ``(K,)`` [m].
+
+    Each point is measured to the (at most four) segments that end at its two nearest vertices
+    (a k-d tree finds them). The result is never less than the distance to the whole polyline,
+    and equal to it where the closest point of the polyline lies on one of those segments: for
+    a seam's samples, a TCP point near the seam (``tests/test_verify.py`` compares it with all
+    segments). A far-off point may read farther than it is, never nearer.
+    """
     if len(poly) == 1:
         return np.linalg.norm(points - poly[0], axis=1)
     from scipy.spatial import cKDTree
 
-    k = min(4, len(poly))
+    k = min(2, len(poly))
     _, idx = cKDTree(poly).query(points, k=k)
     idx = np.asarray(idx).reshape(len(points), k)
-    best = np.full(len(points), np.inf)
-    for off in (-1, 0):
-        i0 = np.clip(idx + off, 0, len(poly) - 2)  # segment i0 -> i0 + 1
-        a = poly[i0]
-        b = poly[i0 + 1]
-        ab = b - a
-        ap = points[:, None, :] - a
-        u = np.clip(
-            np.einsum("kmi,kmi->km", ap, ab) / np.maximum(np.einsum("kmi,kmi->km", ab, ab), 1e-300),
-            0.0,
-            1.0,
-        )
-        d = np.linalg.norm(ap - u[..., None] * ab, axis=2)
-        best = np.minimum(best, d.min(axis=1))
-    return best
+    # the segments i - 1 -> i and i -> i + 1 at each of the nearest vertices i
+    i0 = np.clip(np.concatenate([idx - 1, idx], axis=1), 0, len(poly) - 2)
+    ab = np.diff(poly, axis=0)
+    a, b = poly[:-1][i0], ab[i0]  # (K, 2k, 3)
+    ap = points[:, None, :] - a
+    u = np.einsum("kmi,kmi->km", ap, b) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)[i0]
+    d = ap - np.clip(u, 0.0, 1.0)[..., None] * b
+    return np.sqrt(np.einsum("kmi,kmi->km", d, d).min(axis=1))
 
 
 def tcp_speed(p: np.ndarray, dt: float) -> np.ndarray:

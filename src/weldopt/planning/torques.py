@@ -1,9 +1,12 @@
 """Joint torques of a free motion (no contact): Pinocchio's RNEA on the robot's model.
 
 ``tau_k = M(q_k) qdd_k + C(q_k, qd_k) qd_k + g(q_k)`` at every sample, with the robot file's
-gravity and link inertias (:attr:`weldopt.kinematics.robot.Robot.model`), on its own
-``pinocchio.Data``. The planned TCP touches the plate without pressing it, so no contact force
-enters; :mod:`weldopt.simulation.dynamics` adds the contact wrench for the simulation.
+gravity and link inertias (:attr:`weldopt.kinematics.robot.Robot.model`). All samples go to
+Pinocchio in one call (``pinocchio.rneaInParallel`` on one thread, on a ``ModelPool`` of its
+own): the loop over the samples runs in C++, 2.7x faster on ~10,900 samples than one
+``pinocchio.rnea`` call per sample from Python (``bench/README.md``). The planned TCP touches
+the plate without pressing it, so no contact force enters; :mod:`weldopt.simulation.dynamics`
+adds the contact wrench for the simulation.
 """
 
 from __future__ import annotations
@@ -59,10 +62,14 @@ def joint_torques(robot: Robot, trajectory: Trajectory) -> JointTorques:
     if K == 0:
         raise InputError("joint torques: the trajectory is empty")
     model = robot.model
-    data = model.createData()
-    tau = np.empty((K, robot.nq))
-    for k in range(K):
-        tau[k] = pin.rnea(model, data, q[k], qd[k], qdd[k])
+    if hasattr(pin, "rneaInParallel"):  # a Pinocchio built with OpenMP (the PyPI wheels)
+        # one thread: a study runs one plan per core, and the controller-rate samples are cheap
+        tau = np.ascontiguousarray(
+            pin.rneaInParallel(1, pin.ModelPool(model, 1), q.T, qd.T, qdd.T).T
+        )
+    else:
+        data = model.createData()
+        tau = np.array([pin.rnea(model, data, *x) for x in zip(q, qd, qdd, strict=True)])
     effort = np.asarray(robot.limits.effort, dtype=float)
     absmax = np.abs(tau)
     peak = np.argmax(absmax, axis=0)

@@ -24,7 +24,14 @@ if TYPE_CHECKING:
     from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
     from weldopt.study.sweep import Step
 
-__all__ = ["RESULT_COLUMNS", "evaluate_point", "evaluate_chunk", "status_word", "nlp_for"]
+__all__ = [
+    "RESULT_COLUMNS",
+    "evaluate_point",
+    "evaluate_chunk",
+    "status_word",
+    "nlp_for",
+    "cached_robot",
+]
 
 RESULT_COLUMNS = (
     "status",
@@ -41,6 +48,8 @@ RESULT_COLUMNS = (
 
 _NLP_CACHE: dict[tuple, SeamNLP] = {}
 _NLP_CACHE_SIZE = 16
+_ROBOT_CACHE: dict[tuple[str, str], Robot] = {}
+_ROBOT_CACHE_SIZE = 8
 
 
 def status_word(exc: BaseException) -> str:
@@ -94,6 +103,37 @@ def nlp_for(
     return dataclasses.replace(problem, robot=robot)
 
 
+def cached_robot(ref: str | Path) -> Robot:
+    """The robot of a task, read once per worker process and reused while its file is unchanged.
+
+    Keyed by the reference and the SHA-256 of the robot file's bytes (a bundled robot by its
+    name), so an edited file is read again; reading and parsing a robot file and building its
+    Pinocchio model costs ~7 ms, a twentieth of a study point. A point's planning does not
+    change its robot (a job's tool and base give new robots).
+
+    Args:
+        ref: What :func:`weldopt.kinematics.robot_file.load_robot` takes: a file or a name.
+
+    Raises:
+        RobotFileError: As :func:`~weldopt.kinematics.robot_file.load_robot`.
+    """
+    from weldopt.kinematics.robot_file import load_robot
+
+    path = Path(ref)
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
+    except OSError:
+        digest = ""  # load_robot names the file and what is wrong with it
+    key = (str(ref), digest)
+    robot = _ROBOT_CACHE.get(key) if digest or not path.suffix else None
+    if robot is None:
+        robot = load_robot(ref)
+        if len(_ROBOT_CACHE) >= _ROBOT_CACHE_SIZE:
+            _ROBOT_CACHE.pop(next(iter(_ROBOT_CACHE)))
+        _ROBOT_CACHE[key] = robot
+    return robot
+
+
 def _num(x: Any) -> float:
     return float(x) if x is not None else math.nan
 
@@ -125,7 +165,7 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     row: dict[str, Any] = {c: "" for c in RESULT_COLUMNS}
     row.update(min_limit_margin=math.nan, min_distance_m=math.nan, cycle_time_s=math.nan)
     try:
-        task = task_from_data(data, task_path)
+        task = task_from_data(data, task_path, robot_loader=cached_robot)
         outcome = plan_task(
             task, nlp=lambda samples, slots: nlp_for(task.robot, samples, task.optimize, slots)
         )

@@ -36,6 +36,7 @@ __all__ = [
     "CONNECT_TIMEOUT_S",
     "usable_cores",
     "local_cluster",
+    "QUIET_CLUSTER",
 ]
 
 STUDY_CSV = "study.csv"
@@ -45,6 +46,14 @@ BEST_DIR = "best"
 STATE_FORMAT = 1
 CONNECT_TIMEOUT_S = 5.0
 """How long to try to reach an external scheduler before giving up [s]."""
+
+QUIET_CLUSTER = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+"""Dask settings of the embedded cluster: its monitors quieter (see :func:`local_cluster`)."""
 
 NUMERIC = ("min_limit_margin", "min_distance_m", "cycle_time_s", "plan_time_s")
 
@@ -236,7 +245,14 @@ def local_cluster(n_workers: int) -> Any:
     glibc then also stops raising its mmap threshold, so every array of more than 128 kB (a
     point's trajectory columns) is mapped and unmapped afresh, which made a point about 40 %
     slower on a worker than in this process (``bench/README.md``). A study's workers hold
-    little memory: the variable is left unset for them.
+    little memory: the variable is left unset for them. (A nanny writes its variables into its
+    own process's environment before it spawns, so after a cluster with Dask's defaults this
+    process has it too: it is taken out while the workers start, and put back.)
+
+    The cluster has no dashboard, so nothing reads what Dask's monitors gather for it: the
+    workers' statistical profiler (a thread sampling the planning thread's stack every 10 ms,
+    taking the GIL each time) is off, and the event-loop tick (20 ms), the system monitor
+    (500 ms) and the nanny's memory monitor (100 ms) run at 1 s (:data:`QUIET_CLUSTER`).
 
     Returns:
         A started :class:`distributed.LocalCluster` (a context manager).
@@ -246,15 +262,22 @@ def local_cluster(n_workers: int) -> Any:
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        return LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+    inherited = os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    try:
+        with dask.config.set(
+            {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None, **QUIET_CLUSTER}
+        ):
+            return LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+    finally:
+        if inherited is not None:
+            os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
 
 
 @contextlib.contextmanager
