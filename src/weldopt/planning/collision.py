@@ -104,7 +104,9 @@ class CollisionModel:
         q = np.atleast_2d(np.asarray(q, dtype=float))
         model, data, gm, gd = self.robot.model, self.data, self.geom_model, self.geom_data
         out = np.empty((len(q), len(self.pairs)))
-        results = gd.distanceResults
+        # the results' Python proxies made once: they read the live results of every call
+        # (iterating gd.distanceResults anew costs more per sample than coal's distances)
+        results = list(gd.distanceResults)
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
             out[k] = [r.min_distance for r in results]
@@ -141,13 +143,14 @@ class CollisionModel:
         J = np.zeros((nj, 6, model.nv))  # joint 0 (the universe: bodies, the base) stays zero
         origin = np.zeros((nj, 3))
         w1, w2, normal = np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3))
+        results = list(gd.distanceResults)  # live proxies, as in distances()
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
             pin.computeJointJacobians(model, data, q[k])
             for j in range(1, nj):
                 J[j] = pin.getJointJacobian(model, data, j, frame)
                 origin[j] = data.oMi[j].translation
-            for p, r in enumerate(gd.distanceResults):
+            for p, r in enumerate(results):
                 d[k, p] = r.min_distance
                 w1[p] = r.getNearestPoint1()
                 w2[p] = r.getNearestPoint2()
