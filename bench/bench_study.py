@@ -17,7 +17,12 @@ for the serial loop, the workers for Dask) against the serial loop's -- less sen
 jobs than wall times -- and the CPU time of this process during a Dask run (client and
 scheduler, which share the cores with the workers).
 
+With ``--goal``, instead, the issue's goal as a user meets it: ``weldopt study`` (a subprocess,
+embedded cluster on all cores) on 1,000 points of that seam (40 x 25), timed from the command's
+start to its exit -- cluster start-up, progress bar, ``study.csv`` and ``study.png`` included.
+
     python bench/bench_study.py [--side 10] [--repeat 3] [--cell]
+    python bench/bench_study.py --goal
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -93,12 +100,44 @@ def _dask(study, workers: int, tmp: Path) -> tuple[Run, float]:
     return Run(wall, per, cpu, client_cpu), start
 
 
+def _goal() -> None:
+    """1,000 points of the bundled seam through ``weldopt study``, wall time of the command."""
+    import csv
+
+    from weldopt.resources import example_path
+
+    study = SEAM_STUDY.format(task=example_path(), side=40).replace(
+        'range = [0.0, 0.2, 40]\n[[sweep]]\nkey = "seam.points[1][2]"\nrange = [0.0, 0.2, 40]',
+        'range = [0.0, 0.2, 40]\n[[sweep]]\nkey = "seam.points[1][2]"\nrange = [0.0, 0.2, 25]',
+    )
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "study.toml"
+        f.write_text(study)
+        load = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        cmd = [sys.executable, "-m", "weldopt", "study", str(f), "--out", str(Path(d) / "out")]
+        subprocess.run(cmd, check=True)
+        wall = time.perf_counter() - t0
+        with open(Path(d) / "out" / "study.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    ok = sum(r["status"] == "ok" for r in rows)
+    print(
+        f"\nweldopt study, {len(rows):,} points ({ok:,} feasible), {usable_cores()} usable cores, "
+        f"load average {load:.1f} at the start: {wall:.1f} s wall, {len(rows) / wall:.1f} "
+        "points/s (goal: 1,000 points in <= 90 s)"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--side", type=int, default=10, help="points per sweep (grid side x side)")
     ap.add_argument("--repeat", type=int, default=3, help="rounds (medians are printed)")
     ap.add_argument("--cell", action="store_true", help="the bundled cell placement study")
+    ap.add_argument("--goal", action="store_true", help="1,000 points through weldopt study")
     args = ap.parse_args()
+    if args.goal:
+        _goal()
+        return
     from weldopt.resources import example_path
 
     task = example_path().parent / "studies" / "kr10_cell.toml" if args.cell else example_path()
