@@ -454,6 +454,10 @@ def test_a_worker_reads_a_robot_file_once_and_again_when_it_changes(
     assert point.cached_robot("simsys6") is point.cached_robot("simsys6")
     with pytest.raises(RobotFileError, match="nope.toml"):
         point.cached_robot(tmp_path / "nope.toml")
+    # a URDF is read every time (its meshes give the collision shapes)
+    urdf = b.write_urdf(tmp_path / "arm.urdf")
+    assert point.cached_robot(urdf) is not point.cached_robot(urdf)
+    assert len(point._ROBOT_CACHE) == 3  # the file before and after the edit, simsys6
     # a study point planned with the cached robot is the point planned from the file
     task = tmp_path / "job.toml"
     task.write_text(TASK.format(y_end=0.2, speed=0.1).replace('"simsys6"', '"arm.toml"'))
@@ -482,8 +486,9 @@ def test_the_embedded_clusters_workers_run_without_malloc_trimming_and_quiet_mon
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """What local_cluster promises, read inside the worker process (not from our own config),
-    also in a process where an earlier Dask cluster left MALLOC_TRIM_THRESHOLD_ behind (a
-    nanny writes it into its own process's environment); that value is put back after."""
+    for the first worker and for one the nanny starts again, also in a process where an earlier
+    Dask cluster left MALLOC_TRIM_THRESHOLD_ behind (a nanny writes it into its own process's
+    environment); that value is put back after."""
     import os
 
     from distributed import Client
@@ -491,15 +496,21 @@ def test_the_embedded_clusters_workers_run_without_malloc_trimming_and_quiet_mon
     from weldopt.study.runner import local_cluster
 
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    seen = []
     with local_cluster(1) as cluster, Client(cluster) as client:
-        (got,) = client.run(_worker_settings).values()
-        assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"
-    assert got["MALLOC_TRIM_THRESHOLD_"] is None  # Dask's nanny sets it to 65536 by default
-    assert got["OMP_NUM_THREADS"] == "1"  # Dask's other settings are kept
-    assert got["distributed.worker.profile.enabled"] is False
-    for k in (
-        "admin.tick.interval",
-        "admin.system-monitor.interval",
-        "worker.memory.monitor-interval",
-    ):
-        assert got[f"distributed.{k}"] == "1s"
+        seen.append(next(iter(client.run(_worker_settings).values())))
+        pid = next(iter(client.run(os.getpid).values()))
+        client.restart()  # the nanny starts its worker again, as after a worker died
+        assert next(iter(client.run(os.getpid).values())) != pid
+        seen.append(next(iter(client.run(_worker_settings).values())))
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # put back after the cluster
+    for got in seen:  # the first worker and the restarted one
+        assert got["MALLOC_TRIM_THRESHOLD_"] is None  # Dask's nanny sets it to 65536 by default
+        assert got["OMP_NUM_THREADS"] == "1"  # Dask's other settings are kept
+        assert got["distributed.worker.profile.enabled"] is False
+        for k in (
+            "admin.tick.interval",
+            "admin.system-monitor.interval",
+            "worker.memory.monitor-interval",
+        ):
+            assert got[f"distributed.{k}"] == "1s"

@@ -292,3 +292,8 @@ def test_the_seam_distance_is_the_distance_to_the_polyline_near_it_and_never_les
     # anywhere: never nearer than the polyline is
     far = rng.uniform(-0.1, 0.3, (4000, 3))
     assert np.all(segment_distances(far, poly) >= _polyline_distance(far, poly) - 1e-15)
+    # a recorded path that pauses: repeated vertices change nothing
+    paused = np.repeat(poly, rng.integers(1, 5, len(poly)), axis=0)
+    np.testing.assert_allclose(
+        segment_distances(near, paused), _polyline_distance(near, poly), rtol=0, atol=1e-15
+    )

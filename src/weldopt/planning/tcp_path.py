@@ -53,6 +53,9 @@ def segment_distances(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     a seam's samples, a TCP point near the seam (``tests/test_verify.py`` compares it with all
     segments). A far-off point may read farther than it is, never nearer.
     """
+    # a repeated vertex (a recorded path that pauses) adds no segment but would take a place
+    # among the nearest vertices
+    poly = poly[np.r_[True, np.any(poly[1:] != poly[:-1], axis=1)]]
     if len(poly) == 1:
         return np.linalg.norm(points - poly[0], axis=1)
     from scipy.spatial import cKDTree

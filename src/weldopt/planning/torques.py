@@ -4,9 +4,10 @@
 gravity and link inertias (:attr:`weldopt.kinematics.robot.Robot.model`). All samples go to
 Pinocchio in one call (``pinocchio.rneaInParallel`` on one thread, on a ``ModelPool`` of its
 own): the loop over the samples runs in C++, 2.7x faster on ~10,900 samples than one
-``pinocchio.rnea`` call per sample from Python (``bench/README.md``). The planned TCP touches
-the plate without pressing it, so no contact force enters; :mod:`weldopt.simulation.dynamics`
-adds the contact wrench for the simulation.
+``pinocchio.rnea`` call per sample from Python (``bench/README.md``); Pinocchio sets OpenMP's
+thread count to that one thread for the process (``omp_set_num_threads``), which nothing else
+in weldopt uses. The planned TCP touches the plate without pressing it, so no contact force
+enters; :mod:`weldopt.simulation.dynamics` adds the contact wrench for the simulation.
 """
 
 from __future__ import annotations

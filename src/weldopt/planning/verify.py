@@ -216,8 +216,8 @@ def verify_trajectory(
         at_rest_ends: Treat the robot as standing still before and after the trajectory.
         torques: Check the joint torques (inverse dynamics of every sample, with gravity and
             the link and tool inertias) against the effort limits (module docstring).
-        tcp: ``(K, 4, 4)`` the poses ``robot.fk(trajectory.q, frame)`` when the caller has
-            them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`); default: computed.
+        tcp: ``(K, 4, 4)`` the poses of ``trajectory.q`` (``frame``'s, by either FK) when the
+            caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`); default: computed.
 
     Returns:
         The verification (``.ok``, ``.violations``, ratios and errors).

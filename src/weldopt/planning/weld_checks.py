@@ -205,8 +205,8 @@ def verify_weld(
         blends: The blended corners (their radius bounds the deviation).
         steady: ``(t0, t1)`` windows [s] of the constant-speed weld.
         frame: The robot frame on the seam.
-        tcp: ``(K, 4, 4)`` the poses ``robot.fk(trajectory.q, frame)`` of every sample when
-            the caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`);
+        tcp: ``(K, 4, 4)`` the poses of ``trajectory.q`` (``frame``'s, by either FK) of every
+            sample when the caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`);
             default: computed for the arc-on samples.
     """
     from weldopt.core.blend import polyline_distance

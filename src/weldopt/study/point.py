@@ -11,6 +11,7 @@ import dataclasses
 import hashlib
 import math
 import re
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -48,7 +49,7 @@ RESULT_COLUMNS = (
 
 _NLP_CACHE: dict[tuple, SeamNLP] = {}
 _NLP_CACHE_SIZE = 16
-_ROBOT_CACHE: dict[tuple[str, str], Robot] = {}
+_ROBOT_CACHE: dict[tuple[int, str, str], Robot] = {}
 _ROBOT_CACHE_SIZE = 8
 
 
@@ -76,7 +77,7 @@ def nlp_for(
 ) -> SeamNLP:
     """The seam NLP for a seam's samples, built once per worker process and reused.
 
-    Keyed by the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation,
+    Keyed by the thread, the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation,
     the clearance rows (a job's ``tool_axis`` seams) and IPOPT's ``tol`` and ``max_iter``; the returned problem carries ``robot`` (its limits are
     read at solve time). A job's seams each get theirs
     (:func:`weldopt.pipeline.plan_task`'s ``nlp``).
@@ -86,7 +87,15 @@ def nlp_for(
 
     formulation = choose_formulation(optimize.orientation, samples)
     o = optimize
-    key = (_kinematic_key(robot), len(samples), formulation, clearance_slots, o.tol, o.max_iter)
+    key = (
+        threading.get_ident(),  # one per thread: an NLP's solver is not shared between threads
+        _kinematic_key(robot),
+        len(samples),
+        formulation,
+        clearance_slots,
+        o.tol,
+        o.max_iter,
+    )
     problem = _NLP_CACHE.get(key)
     if problem is None:
         if len(_NLP_CACHE) >= _NLP_CACHE_SIZE:
@@ -109,7 +118,9 @@ def cached_robot(ref: str | Path) -> Robot:
     Keyed by the reference and the SHA-256 of the robot file's bytes (a bundled robot by its
     name), so an edited file is read again; reading and parsing a robot file and building its
     Pinocchio model costs ~7 ms, a twentieth of a study point. A point's planning does not
-    change its robot (a job's tool and base give new robots).
+    change its robot (a job's tool and base give new robots). A URDF is read every time: its
+    meshes, which the key would not see, give the robot's collision shapes. Each thread has its
+    own robots (a robot's FK works on its own ``pinocchio.Data``), as it has its own NLPs.
 
     Args:
         ref: What :func:`weldopt.kinematics.robot_file.load_robot` takes: a file or a name.
@@ -120,12 +131,16 @@ def cached_robot(ref: str | Path) -> Robot:
     from weldopt.kinematics.robot_file import load_robot
 
     path = Path(ref)
+    if path.suffix.lower() == ".urdf":
+        return load_robot(ref)
     try:
         digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
     except OSError:
         digest = ""  # load_robot names the file and what is wrong with it
-    key = (str(ref), digest)
-    robot = _ROBOT_CACHE.get(key) if digest or not path.suffix else None
+    if not digest and path.suffix:
+        return load_robot(ref)  # not a readable file: the loader's error
+    key = (threading.get_ident(), str(ref), digest)
+    robot = _ROBOT_CACHE.get(key)
     if robot is None:
         robot = load_robot(ref)
         if len(_ROBOT_CACHE) >= _ROBOT_CACHE_SIZE:

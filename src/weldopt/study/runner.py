@@ -237,7 +237,8 @@ def usable_cores() -> int:
     return os.cpu_count() or 1
 
 
-def local_cluster(n_workers: int) -> Any:
+@contextlib.contextmanager
+def local_cluster(n_workers: int) -> Iterator[Any]:
     """The embedded cluster: ``n_workers`` worker processes of one thread each, on 127.0.0.1.
 
     Dask's nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536``
@@ -245,17 +246,21 @@ def local_cluster(n_workers: int) -> Any:
     glibc then also stops raising its mmap threshold, so every array of more than 128 kB (a
     point's trajectory columns) is mapped and unmapped afresh, which made a point about 40 %
     slower on a worker than in this process (``bench/README.md``). A study's workers hold
-    little memory: the variable is left unset for them. (A nanny writes its variables into its
-    own process's environment before it spawns, so after a cluster with Dask's defaults this
-    process has it too: it is taken out while the workers start, and put back.)
+    little memory: the variable is left unset for them.
 
     The cluster has no dashboard, so nothing reads what Dask's monitors gather for it: the
     workers' statistical profiler (a thread sampling the planning thread's stack every 10 ms,
     taking the GIL each time) is off, and the event-loop tick (20 ms), the system monitor
     (500 ms) and the nanny's memory monitor (100 ms) run at 1 s (:data:`QUIET_CLUSTER`).
 
-    Returns:
-        A started :class:`distributed.LocalCluster` (a context manager).
+    Both hold for the cluster's whole life, so that a worker the nanny starts again (after one
+    died) gets them too: the settings stay set in this process until the cluster is closed
+    (a nanny keeps a shallow copy of Dask's configuration), and so does the variable's absence
+    (a nanny writes its variables into its own process's environment before it spawns, so
+    after a cluster with Dask's defaults this process has it; it is put back at the end).
+
+    Yields:
+        A started :class:`distributed.LocalCluster`, closed on exit.
     """
     import logging
 
@@ -264,17 +269,23 @@ def local_cluster(n_workers: int) -> Any:
 
     inherited = os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     try:
-        with dask.config.set(
-            {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None, **QUIET_CLUSTER}
-        ):
-            return LocalCluster(
+        with (
+            dask.config.set(
+                {
+                    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                    **QUIET_CLUSTER,
+                }
+            ),
+            LocalCluster(
                 n_workers=n_workers,
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
                 dashboard_address=None,
                 silence_logs=logging.ERROR,
-            )
+            ) as cluster,
+        ):
+            yield cluster
     finally:
         if inherited is not None:
             os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
