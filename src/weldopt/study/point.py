@@ -13,9 +13,9 @@ import math
 import re
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from weldopt.errors import TaskFileError, WeldoptError
 
@@ -46,6 +46,8 @@ RESULT_COLUMNS = (
     "plan_time_s",
 )
 """The columns of ``study.csv`` after the swept values (see ``docs/study.md``)."""
+
+_V = TypeVar("_V")
 
 _NLP_CACHE: dict[tuple, SeamNLP] = {}
 _NLP_CACHE_SIZE = 16
@@ -96,19 +98,19 @@ def nlp_for(
         o.tol,
         o.max_iter,
     )
-    problem = _NLP_CACHE.get(key)
-    if problem is None:
-        if len(_NLP_CACHE) >= _NLP_CACHE_SIZE:
-            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        problem = build_seam_nlp(
+    problem = _kept(
+        _NLP_CACHE,
+        _NLP_CACHE_SIZE,
+        key,
+        lambda: build_seam_nlp(
             robot,
             len(samples),
             formulation,
             tol=o.tol,
             max_iter=o.max_iter,
             clearance_slots=clearance_slots,
-        )
-        _NLP_CACHE[key] = problem
+        ),
+    )
     return dataclasses.replace(problem, robot=robot)
 
 
@@ -140,13 +142,18 @@ def cached_robot(ref: str | Path) -> Robot:
     if not digest and path.suffix:
         return load_robot(ref)  # not a readable file: the loader's error
     key = (threading.get_ident(), str(ref), digest)
-    robot = _ROBOT_CACHE.get(key)
-    if robot is None:
-        robot = load_robot(ref)
-        if len(_ROBOT_CACHE) >= _ROBOT_CACHE_SIZE:
-            _ROBOT_CACHE.pop(next(iter(_ROBOT_CACHE)))
-        _ROBOT_CACHE[key] = robot
-    return robot
+    return _kept(_ROBOT_CACHE, _ROBOT_CACHE_SIZE, key, lambda: load_robot(ref))
+
+
+def _kept(cache: dict[Any, _V], size: int, key: Any, build: Callable[[], _V]) -> _V:
+    """``cache[key]``, built and kept on the first call; the oldest entry goes beyond ``size``."""
+    value = cache.get(key)
+    if value is None:
+        value = build()  # an error is raised before anything is kept
+        if len(cache) >= size:
+            cache.pop(next(iter(cache)))
+        cache[key] = value
+    return value
 
 
 def _num(x: Any) -> float:
