@@ -514,3 +514,51 @@ def test_the_embedded_clusters_workers_run_without_malloc_trimming_and_quiet_mon
             "worker.memory.monitor-interval",
         ):
             assert got[f"distributed.{k}"] == "1s"
+
+
+def test_ctrl_c_in_the_terminal_stops_the_study_with_one_line_and_keeps_what_finished(
+    tmp_path: Path,
+) -> None:
+    """SIGINT to the whole process group, as a terminal sends it (the client and its embedded
+    workers): one 'interrupted' line and status 130, no worker's traceback, the finished chunks
+    kept and the user's own file untouched, no worker process left behind."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    (tmp_path / "job.toml").write_text(TASK.format(y_end=0.2, speed=0.1))
+    study = tmp_path / "study.toml"
+    study.write_text(
+        'task = "job.toml"\n[[sweep]]\nkey = "seam.points[1][1]"\n'
+        'range = [0.0, 0.25, 12]\n[[sweep]]\nkey = "seam.speed"\nrange = [0.05, 0.1, 10]\n'
+    )
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    cmd = [sys.executable, "-m", "weldopt", "study", str(study), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "2"], stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / ".weldopt-study").glob("part-*.csv")):
+            assert proc.poll() is None and time.monotonic() < deadline, "no chunk finished"
+            time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "weldopt study: interrupted" in err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert (out / "notes.txt").read_text() == "mine"
+    done = len(_rows(out / "study.csv"))
+    assert 1 <= done < 120
+    # no worker left running: they notice their parent is gone and end
+    deadline = time.monotonic() + 30
+    with pytest.raises(ProcessLookupError):
+        while time.monotonic() < deadline:
+            os.killpg(proc.pid, 0)
+            time.sleep(0.1)

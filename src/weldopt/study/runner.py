@@ -258,6 +258,8 @@ def local_cluster(n_workers: int) -> Iterator[Any]:
     (a nanny keeps a shallow copy of Dask's configuration), and so does the variable's absence
     (a nanny writes its variables into its own process's environment before it spawns, so
     after a cluster with Dask's defaults this process has it; it is put back at the end).
+    Its workers ignore Ctrl-C, which the study's process handles
+    (:mod:`weldopt.study.worker_signals`).
 
     Yields:
         A started :class:`distributed.LocalCluster`, closed on exit.
@@ -265,7 +267,7 @@ def local_cluster(n_workers: int) -> Iterator[Any]:
     import logging
 
     import dask
-    from distributed import LocalCluster
+    from distributed import Client, LocalCluster
 
     inherited = os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     try:
@@ -284,7 +286,11 @@ def local_cluster(n_workers: int) -> Iterator[Any]:
                 dashboard_address=None,
                 silence_logs=logging.ERROR,
             ) as cluster,
+            Client(cluster, set_as_default=False) as client,
         ):
+            from weldopt.study.worker_signals import IgnoreInterrupt
+
+            client.register_plugin(IgnoreInterrupt())  # kept by the scheduler for new workers
             yield cluster
     finally:
         if inherited is not None:
