@@ -18,7 +18,7 @@ from weldopt.pipeline import plan_task
 from weldopt.planning.air_moves import air_move
 from weldopt.planning.collision import build_collision_model, check_motion
 from weldopt.planning.travel_speed import with_margin
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
 

@@ -46,7 +46,7 @@ def main() -> None:
     from weldopt.pipeline import plan_task
     from weldopt.resources import example_path
     from weldopt.simulation.simulate import simulate
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     task = load_task(example_path("seam_contact.toml"))
     traj = plan_task(task).timed.trajectory

@@ -16,7 +16,7 @@ import numpy as np
 from weldopt.planning.branches import seed_branches
 from weldopt.planning.seam_nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp
 from weldopt.planning.seam_plan import choose_formulation
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 SIZES = (100, 200, 400, 800, 1600)
 REPEAT = 7

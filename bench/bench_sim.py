@@ -35,7 +35,7 @@ def load_or_plan(plan_dir: str | None):
     if plan_dir and has_plan(plan_dir):
         return load_plan_dir(plan_dir)
     from weldopt.pipeline import run_plan
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     folder = plan_dir or tempfile.mkdtemp(prefix="bench_sim_")
     run_plan(load_task(example_path("seam_contact.toml")), folder)

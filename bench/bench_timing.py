@@ -44,7 +44,7 @@ from weldopt.planning.path_bounds import speed_limit
 from weldopt.planning.time_law import time_path
 from weldopt.planning.travel_speed import seam_pieces
 from weldopt.planning.verify import finite_differences
-from weldopt.task import Task, load_task
+from weldopt.taskfile import Task, load_task
 
 DT = 0.004  # [s], the sampling period of the peak-ratio check
 SEAMS = ("seam_line", "seam_l", "seam_arc")

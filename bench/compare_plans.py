@@ -2,7 +2,7 @@
 
 Run: ``python bench/compare_plans.py GOLDEN_DIR [--out DIR] [EXAMPLE ...]``
 
-For each example (default: seam_line, seam_l, seam_arc, seam_torch, seam_contact) it runs
+For each example (default: every bundled example, ``examples/*.toml``) it runs
 ``weldopt plan examples/<ex>.toml --out <DIR>/<ex>`` (unless ``--no-run``) and compares with
 ``GOLDEN_DIR/<ex>``: ``trajectory.csv`` and ``path.csv`` value by value (numbers to ``--rtol``
 relative, default 1e-9, with an absolute floor of the same size; text columns exactly), and every
@@ -20,7 +20,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-EXAMPLES = ("seam_line", "seam_l", "seam_arc", "seam_torch", "seam_contact")
+EXAMPLES = tuple(
+    sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
+)
 SKIP_KEYS = {"timings", "task_file"}
 
 
@@ -41,8 +43,10 @@ def compare_json(a: object, b: object, rtol: float, where: str = "") -> list[str
         for k in sorted(set(a) | set(b)):
             if _skip(k):
                 continue
-            if k not in a or k not in b:
-                out.append(f"{where}/{k}: only in {'new' if k in a else 'golden'}")
+            if k not in b:  # a key the new report adds (issue 22: ``seams``): an addition
+                continue
+            if k not in a:
+                out.append(f"{where}/{k}: only in golden")
                 continue
             out += compare_json(a[k], b[k], rtol, f"{where}/{k}")
         return out

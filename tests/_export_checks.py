@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from weldopt.core.rotations import rotation_angle
 from weldopt.core.trajectory import Trajectory
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 TOL = 1e-4
 TOL_DEG = 0.1

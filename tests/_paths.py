@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from weldopt.core.seam import Seam
 from weldopt.planning.seam_nlp import PathResult
-from weldopt.task import Task, load_task
+from weldopt.taskfile import Task, load_task
 
 SEED_Q = np.array([-0.3, -0.5, 0.5, 0.0, -1.0, 0.0])
 """Start of the first sample's Gauss-Newton iteration: the elbow-up, wrist-flipped branch [rad]."""
@@ -67,13 +67,17 @@ def ik_path(task: Task, seed: np.ndarray = SEED_Q) -> PathResult:
 
 
 def with_seam(task: Task, points: list[list[float]], **changes: object) -> Task:
-    """``task`` with a polyline seam through ``points`` and other fields replaced."""
-    return dataclasses.replace(task, seam=Seam.polyline(points), **changes)
+    """``task`` with a polyline seam through ``points`` and other fields replaced (the seam's own
+    fields, ``speed``, ``step``, ..., on its first seam)."""
+    seam_keys = {f.name for f in dataclasses.fields(task.first)}
+    own = {k: v for k, v in changes.items() if k in seam_keys}
+    rest = {k: v for k, v in changes.items() if k not in seam_keys}
+    return dataclasses.replace(task.with_seam(seam=Seam.polyline(points), **own), **rest)
 
 
 def with_timing(task: Task, **changes: object) -> Task:
     """``task`` with some ``timing`` options replaced."""
-    return dataclasses.replace(task, timing=dataclasses.replace(task.timing, **changes))
+    return task.with_timing(**changes)
 
 
 def bundled(name: str = "seam_line") -> Task:
@@ -91,7 +95,7 @@ def timed(task: Task, path: PathResult, **options):
         task.robot,
         path,
         task.speed,
-        task.timing,
+        task.first.timing,
         task.workpiece,
         seam=task.seam,
         frame=task.frame,

@@ -8,7 +8,7 @@ from pathlib import Path
 from weldopt._io import write_json
 from weldopt.core.trajectory import Trajectory
 from weldopt.plan_folder import PlanFolder, Provenance, open_plan_folder
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 
 def write_plan(

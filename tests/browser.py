@@ -422,7 +422,7 @@ def docs_screenshot(
     from PIL import Image
 
     from weldopt.pipeline import run_plan
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
     from weldopt.viewer.scene import tcp_path
     from weldopt.viewer.viewer import Viewer
 
@@ -465,7 +465,7 @@ def docs_job_screenshot(out: str | Path, size: tuple[int, int] = (1200, 800)) ->
 
     from weldopt.cli import main
     from weldopt.pipeline import run_plan
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     exe = find_chromium()
     if exe is None:

@@ -14,7 +14,7 @@ from weldopt.errors import WeldoptError
 from weldopt.kinematics.mdh import fk_mdh_frames
 from weldopt.pipeline import plan_task, run_plan
 from weldopt.planning.sequence import best_order
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
 

@@ -13,7 +13,7 @@ from _paths import seam_plan_of
 from weldopt.cli import main
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import Infeasible
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -210,7 +210,7 @@ def test_bad_contact_parameters_are_rejected(kwargs, words):
 
 
 def test_contact_params_are_the_contact_table_and_its_report_section(tmp_path):
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     f = tmp_path / "t.toml"
     f.write_text(
@@ -237,7 +237,7 @@ def test_params_are_frozen():
 
 def test_task_file_rejects_negative_stiffness(tmp_path):
     from weldopt.errors import TaskFileError
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     f = tmp_path / "t.toml"
     f.write_text(

@@ -23,7 +23,7 @@ from weldopt.cli import main
 from weldopt.core.rotations import rotation_from_euler_zyx
 from weldopt.errors import InputError
 from weldopt.resources import bundled_examples, example_path
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 _plan_data = plan_data
 

@@ -37,7 +37,7 @@ from weldopt.planning.seam_nlp import build_seam_nlp
 from weldopt.planning.time_law import RUCKIG_MAX_DURATION, joint_move
 from weldopt.planning.verify import verify_trajectory
 from weldopt.resources import example_path
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 ROBOT_FILE = Path(__file__).resolve().parents[1] / "robot" / "simsys6.toml"
 SEAM_LINE = example_path().parent / "seam_line.toml"
@@ -88,11 +88,11 @@ def test_an_unholdable_travel_speed_fails_with_a_speed_that_plans(tmp_path):
     assert 0.0 < held < 1.4 and f"can hold is {held:.4g} m/s" in str(exc.value)
     assert not (tmp_path / "fast").exists()
     # the reported speed plans, and the TCP (by FK of the samples) reaches it
-    ok = run_plan(dataclasses.replace(task, speed=held), tmp_path / "held")
+    ok = run_plan(task.with_seam(speed=held), tmp_path / "held")
     ver = ok.verification
     assert ver.ok and ver.tcp_speed_max == pytest.approx(held, rel=1e-3)
     # just above it the ramps do not fit: a law that runs anyway peaks below the speed
-    above = dataclasses.replace(task, speed=1.01 * held)
+    above = task.with_seam(speed=1.01 * held)
     path = ok.seam.path
     with pytest.raises(Infeasible, match="cannot be held"):
         timed(above, path)
@@ -105,16 +105,16 @@ def test_an_unholdable_travel_speed_fails_with_a_speed_that_plans(tmp_path):
 def test_the_holdable_speed_of_every_bundled_seam_plans_and_one_percent_more_fails(name):
     task, path, _ = planned(name)
     with pytest.raises(Infeasible) as exc:
-        timed(dataclasses.replace(task, speed=50.0), path)
+        timed(task.with_seam(speed=50.0), path)
     held = exc.value.feasible
-    plan = timed(dataclasses.replace(task, speed=held), path)
+    plan = timed(task.with_seam(speed=held), path)
     assert plan.cruise_reached
     ver = verify_trajectory(
         task.robot, plan.trajectory, samples=path.samples, speed=held, steady=plan.cruise_windows
     )
     assert ver.ok, ver.violations
     with pytest.raises(Infeasible):
-        timed(dataclasses.replace(task, speed=1.01 * held), path)
+        timed(task.with_seam(speed=1.01 * held), path)
 
 
 # ------------------------------------------------------------------ torques
@@ -242,14 +242,14 @@ def test_torques_are_in_the_report(tmp_path):
 def test_a_travel_speed_of_1e_9_is_refused_with_a_bound_not_blamed_on_the_speed_limit():
     task, path, _ = planned("seam_line")
     with pytest.raises(Infeasible) as exc:
-        timed(dataclasses.replace(task, speed=1e-9), path)
+        timed(task.with_seam(speed=1e-9), path)
     msg = str(exc.value)
     assert "too low" in msg and f"{RUCKIG_MAX_DURATION:g} s" in msg
     assert "close to the highest" not in msg
     v_min = float(re.search(r"at least (\S+) m/s", msg).group(1))
     assert v_min * RUCKIG_MAX_DURATION >= path.s[-1]  # the seam fits at that speed
     # and plans (at a coarser dt: 7,500 s at 4 ms would pass MAX_TRAJECTORY_SAMPLES)
-    timed(with_timing(dataclasses.replace(task, speed=v_min * 1.01), dt=0.01), path)
+    timed(with_timing(task.with_seam(speed=v_min * 1.01), dt=0.01), path)
 
 
 def test_a_tiny_dt_is_refused_for_its_sample_count_with_a_dt_that_works():
@@ -297,7 +297,7 @@ def test_a_stand_off_of_a_nanometre_is_refused_as_such_not_blamed_on_the_approac
 def test_an_absurd_speed_names_no_infinite_figure():
     task, path, _ = planned("seam_line")
     with pytest.raises(Infeasible) as exc:
-        timed(dataclasses.replace(task, speed=1e300), path)
+        timed(task.with_seam(speed=1e300), path)
     assert "inf " not in str(exc.value) and "more than 1e308" in str(exc.value)
 
 

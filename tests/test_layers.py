@@ -132,8 +132,8 @@ def test_no_import_cycle_between_modules():
 def test_the_layer_rules_see_an_edge_that_breaks_them():
     # the checker itself: a planning module importing the task reader is caught
     assert _layer("weldopt.planning.timeline") == "planning"
-    assert _layer("weldopt.task") == "top" and "top" not in ALLOWED["planning"]
-    assert _resolve("weldopt.task.load_task") == "weldopt.task"
+    assert _layer("weldopt.taskfile") == "top" and "top" not in ALLOWED["planning"]
+    assert _resolve("weldopt.taskfile.load_task") == "weldopt.taskfile"
 
 
 def test_module_sizes():

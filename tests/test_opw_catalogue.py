@@ -15,7 +15,7 @@ import pytest
 import weldopt
 from weldopt.cli import main
 from weldopt.resources import example_path
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 CATALOGUE = ("kuka_kr10r1420", "abb_irb1600_6_120", "fanuc_m10ia")
 

@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from weldopt.core.seam import Seam
 from weldopt.errors import Infeasible, Unreachable
 from weldopt.planning.seam_nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp, torch_angles
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -76,7 +76,7 @@ def test_the_built_problem_is_reused_across_branches_and_seams():
     assert len(plan.candidates) == len(plan.branches.usable) >= 1
     assert plan.path.objective == min(c.objective for c in plan.candidates if c.ok)
     # the same built problem, another seam with the same number of samples: the seam moved 5 cm down
-    moved = replace(task, seam=Seam.polyline(task.seam.waypoints - [0, 0, 0.05]))
+    moved = task.with_seam(seam=Seam.polyline(task.seam.waypoints - [0, 0, 0.05]))
     prob = build_seam_nlp(task.robot, len(task.samples()), "euler_zyx")
     again = seam_plan_of(moved, problem=prob)
     assert again.path.ok

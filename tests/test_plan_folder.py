@@ -26,7 +26,7 @@ from weldopt.errors import InputError, OutputError
 from weldopt.outputs import load_plan_dir
 from weldopt.plan_folder import LOCK, MANIFEST, Provenance, open_plan_folder
 from weldopt.resources import example_path
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ROBOT = Path(__file__).resolve().parents[1] / "robot" / "simsys6.toml"

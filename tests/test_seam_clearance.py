@@ -16,7 +16,7 @@ from weldopt.pipeline import plan_task
 from weldopt.planning.collision import build_collision_model
 from weldopt.planning.seam_clearance import SeamClearance
 from weldopt.planning.seam_plan import plan_seam
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
 

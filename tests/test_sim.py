@@ -19,7 +19,7 @@ from weldopt.simulation.contact import ContactParams
 from weldopt.simulation.dynamics import effective_mass, inverse_dynamics
 from weldopt.simulation.simulate import SIMULATION_HEADER, SimulationOptions, simulate
 from weldopt.simulation.stability import StepTooLarge, semi_implicit_euler_bound, stability_bound
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 pin = pytest.importorskip("pinocchio")
 

@@ -20,7 +20,7 @@ from weldopt.pipeline import plan_task
 from weldopt.study import load_study, run_study
 from weldopt.study.point import status_word
 from weldopt.study.toml_out import dumps
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 TASK = """robot = "simsys6"
 [seam]
@@ -108,7 +108,7 @@ def test_a_study_equals_its_points_planned_one_by_one_and_an_external_scheduler_
             assert float(r["cycle_time_s"]) == pytest.approx(ref["cycle_time_s"], abs=1e-9)
             assert r["seam"] == r["sample"] == ""
         else:
-            assert r["reason"] and r["seam"] == "0"
+            assert r["reason"] and r["seam"] == "seam"
     assert "ok" in statuses and len(statuses) >= 2  # both a feasible and a failing point
     assert (out / "study.png").stat().st_size > 0
     best = out / "best" / "1"

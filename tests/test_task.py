@@ -10,7 +10,7 @@ import pytest
 from weldopt import ceilings
 from weldopt.core.seam import Seam, discretize, sample_count
 from weldopt.errors import InputError, TaskFileError, WeldoptError
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -260,7 +260,7 @@ def test_home_can_be_overridden():
 def test_infeasible_speed_names_the_joint_the_sample_and_a_feasible_speed(name):
     task, path, _ = planned(name)
     with pytest.raises(Infeasible) as exc:
-        timed(dataclasses.replace(task, speed=5.0), path)
+        timed(task.with_seam(speed=5.0), path)
     e = exc.value
     assert 0 <= e.joint < 6 and 0 <= e.sample < len(path.s) and 0 < e.feasible < 5.0
     msg = str(e)
@@ -284,7 +284,7 @@ def test_infeasible_speed_names_the_joint_the_sample_and_a_feasible_speed(name):
     assert f"highest feasible speed is {constant:.6g} m/s at constant speed" in msg
     # the speed it reports as holdable (ramps included) is below that, and plans and verifies
     assert e.feasible <= constant
-    ok = dataclasses.replace(task, speed=e.feasible)
+    ok = task.with_seam(speed=e.feasible)
     plan = timed(ok, path)
     assert plan.cruise_reached
     ver = verify_trajectory(
@@ -292,17 +292,17 @@ def test_infeasible_speed_names_the_joint_the_sample_and_a_feasible_speed(name):
     )
     assert ver.ok, ver.violations
     with pytest.raises(Infeasible):
-        timed(dataclasses.replace(task, speed=1.01 * e.feasible), path)
+        timed(task.with_seam(speed=1.01 * e.feasible), path)
 
 
 def test_speed_just_above_the_limit_is_rejected_and_just_below_accepted():
     task, path, _ = planned("seam_line")
     with pytest.raises(Infeasible) as exc:
-        timed(dataclasses.replace(task, speed=5.0), path)
+        timed(task.with_seam(speed=5.0), path)
     v = exc.value.feasible
     with pytest.raises(Infeasible):
-        timed(dataclasses.replace(task, speed=v * 1.001), path)
-    plan = timed(dataclasses.replace(task, speed=v * 0.999), path)
+        timed(task.with_seam(speed=v * 1.001), path)
+    plan = timed(task.with_seam(speed=v * 0.999), path)
     assert plan.peak_ratios["acceleration"].max() <= 1.0 + 1e-9
 
 
@@ -328,7 +328,7 @@ def test_a_seam_too_short_for_its_ramps_runs_at_a_lower_peak_speed_only_when_ask
         timed(task, path)
     held = exc.value.feasible
     assert 0.0 < held < task.speed and f"can hold is {held:.4g} m/s" in str(exc.value)
-    assert timed(dataclasses.replace(task, speed=held), path).cruise_reached
+    assert timed(task.with_seam(speed=held), path).cruise_reached
 
 
 # ------------------------------------------------------------------ output
@@ -391,7 +391,7 @@ def test_lines_solved_at_once_equal_the_iterative_continuation_point_by_point(na
     import weldopt.planning.lines as lines
     from weldopt.pipeline import plan_task_seam
     from weldopt.resources import example_path
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     task = load_task(example_path(f"{name}.toml"))
     path = plan_task_seam(task).path

@@ -24,7 +24,7 @@ from weldopt import Robot
 from weldopt.core.trajectory import Trajectory
 from weldopt.core.workpiece import PlaneMotion, Workpiece
 from weldopt.resources import example_path
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 from weldopt.viewer.scene import (
     DEFAULT_STYLE,
     Box,

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import tomllib
 
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 from weldopt.viewer.scene import DEFAULT_STYLE
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -14,7 +14,7 @@ import pytest
 
 from weldopt.errors import Infeasible, TaskFileError
 from weldopt.pipeline import plan_task, run_plan
-from weldopt.task import load_task
+from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 HEAD = 'robot = "simsys6"\n'

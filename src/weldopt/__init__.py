@@ -44,7 +44,7 @@ from weldopt.simulation.contact import ContactParams
 from weldopt.simulation.dynamics import InverseDynamicsResult, inverse_dynamics
 from weldopt.simulation.simulate import SimulationResult, simulate
 from weldopt.simulation.stability import StepTooLarge
-from weldopt.task import Task, load_task
+from weldopt.taskfile import Task, load_task
 
 __version__ = "0.1.0"
 

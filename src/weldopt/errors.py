@@ -12,6 +12,7 @@ from pathlib import Path
 __all__ = [
     "WeldoptError",
     "InputError",
+    "OptionError",
     "NotOPWError",
     "RobotFileError",
     "TaskFileError",
@@ -30,7 +31,13 @@ class WeldoptError(Exception):
 
     Every error pickles with its attributes (it crosses process boundaries in parallel runs),
     whatever its constructor's signature.
+
+    Attributes:
+        seam: The name of the seam the error was raised for (set by the stage chain,
+            :func:`weldopt.planning.plan.plan_one_seam`), or ``None`` when it concerns no seam.
     """
+
+    seam: str | None = None
 
     def __reduce__(self) -> tuple:
         return (_restore, (type(self), self.args, dict(self.__dict__)))
@@ -46,6 +53,23 @@ def _restore(cls: type, args: tuple, state: dict) -> WeldoptError:
 
 class InputError(WeldoptError, ValueError):
     """An argument has the wrong shape, is not finite, or is otherwise invalid."""
+
+
+class OptionError(InputError):
+    """A stage option is outside its range (raised by the options dataclass itself).
+
+    The task reader restates it as a :class:`TaskFileError` naming the file and the field
+    (``[table].option``).
+
+    Attributes:
+        option: The option's name (``max_iter``), as its table spells it.
+        reason: What is wrong with it.
+    """
+
+    def __init__(self, option: str, reason: str) -> None:
+        self.option = option
+        self.reason = reason
+        super().__init__(f"{option}: {reason}")
 
 
 class NotOPWError(InputError):

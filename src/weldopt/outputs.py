@@ -53,7 +53,7 @@ class PlanDir:
     Attributes:
         path: The folder.
         report: The parsed ``report.json``.
-        task: The task it was planned from (:class:`weldopt.task.Task`).
+        task: The task it was planned from (:class:`weldopt.taskfile.Task`).
         trajectory: The timed trajectory (:class:`weldopt.core.trajectory.Trajectory`).
     """
 
@@ -90,7 +90,7 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
     """
     from weldopt.core.trajectory import Trajectory
     from weldopt.plan_folder import MANIFEST, check_sources, read_manifest, verify_files
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     folder = Path(folder)
     if not folder.is_dir():

@@ -11,23 +11,23 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from weldopt._io import write_csv, write_json
-from weldopt.errors import Infeasible, InputError
+from weldopt.errors import InputError
 from weldopt.outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, TRAJECTORY_CSV
 from weldopt.plan_files import TRAJECTORY_DEG_CSV
 from weldopt.plan_folder import PlanFolder, Provenance, open_plan_folder
 from weldopt.planning.seam_plan import SeamPlan, plan_seam
-from weldopt.task import Task
+from weldopt.taskfile import Task
 
 if TYPE_CHECKING:
     from weldopt.core.seam import SeamSamples
     from weldopt.core.trajectory import Trajectory
     from weldopt.planning.job import JobPlan
+    from weldopt.planning.plan import PlanResult, SeamResult
     from weldopt.planning.seam_nlp import SeamNLP
     from weldopt.planning.timeline import TimedPlan
-    from weldopt.planning.verify import Verification
-    from weldopt.planning.weld_checks import WeldCheck
+    from weldopt.planning.verification import Verification
 
-__all__ = ["PlanOutcome", "plan_task", "plan_task_seam", "run_plan", "plan_report", "PLAN_FILES"]
+__all__ = ["PlanOutcome", "plan_task", "plan_task_seam", "run_plan", "PLAN_FILES"]
 
 PLAN_FILES = (PATH_CSV, TRAJECTORY_CSV, REPORT_JSON)
 """The files a successful plan writes (and the PNGs with ``plot``, and the hidden manifest and
@@ -41,92 +41,46 @@ class PlanOutcome:
     """What :func:`plan_task` (in memory) or :func:`run_plan` (and its files) produced.
 
     Attributes:
-        seam: The seam path plan (branches, chosen path).
-        timed: The time law result (trajectory and its report), from
-            :mod:`weldopt.planning.timeline`.
-        verification: The independent check of the trajectory, from
-            :mod:`weldopt.planning.verify`.
-        report: The content of ``report.json``.
+        result: The typed plan result: every seam's stages, the trajectory, the job's joining.
+        report: The content of ``report.json``, generated from ``result``
+            (:func:`weldopt.plan_report.plan_report`); what reads a plan in memory reads
+            ``result``.
         files: The files written (empty from :func:`plan_task`).
-        job: For a job (a task with the cell keys): the whole job (its trajectory is the one
-            written); ``seam``, ``timed`` and ``verification`` are then the first seam's.
     """
 
-    seam: SeamPlan
-    timed: TimedPlan
-    verification: Verification
+    result: PlanResult
     report: dict
     files: tuple[Path, ...] = ()
-    job: JobPlan | None = None
 
     @property
-    def trajectory(self):  # type: ignore[no-untyped-def]
+    def seams(self) -> tuple[SeamResult, ...]:
+        """Every seam's result, in the order welded."""
+        return self.result.seams
+
+    @property
+    def seam(self) -> SeamPlan:
+        """The first seam's path plan (branches, chosen path): the one seam of a ``[seam]`` task."""
+        return self.result.seams[0].plan
+
+    @property
+    def timed(self) -> TimedPlan:
+        """The first seam's own timed plan."""
+        return self.result.seams[0].timed
+
+    @property
+    def verification(self) -> Verification:
+        """The first seam's verification."""
+        return self.result.seams[0].verification
+
+    @property
+    def job(self) -> JobPlan | None:
+        """The job's joining (order, air moves, closest approaches), or ``None`` without a cell."""
+        return self.result.job
+
+    @property
+    def trajectory(self) -> Trajectory:
         """The trajectory written to ``trajectory.csv`` (the job's, for a job)."""
-        return self.job.trajectory if self.job is not None else self.timed.trajectory
-
-
-def plan_report(task: Task, seam: SeamPlan) -> dict:
-    """The seam part of ``report.json``."""
-    path = seam.path
-    return {
-        "status": path.status,
-        "ipopt_status": path.ipopt_status,
-        "branch": path.branch,
-        "formulation": path.extras.get("formulation"),
-        "orientation_mode": task.optimize.orientation,
-        "max_position_error_m": path.max_position_error_m,
-        "max_orientation_error_rad": path.max_orientation_error_rad,
-        "iterations": path.iterations,
-        "solve_time_s": path.solve_time_s,
-        "build_time_s": path.build_time_s,
-        "objective": path.objective,
-        "n_samples": len(seam.samples),
-        "seam_length_m": float(seam.samples.s[-1]),
-        "speed_m_s": task.speed,
-        "task_file": str(Path(task.path).resolve()) if task.path else None,
-        "robot": task.robot.source or task.robot.name,
-        "branches": seam.branches.as_list(),
-        "candidates": [
-            {
-                "branch": r.branch,
-                "status": r.status,
-                "objective": r.objective,
-                "iterations": r.iterations,
-                "joint_motion_rad": r.extras.get("joint_motion_rad"),
-                "message": r.message,
-            }
-            for r in seam.candidates
-        ],
-        "extras": path.extras,
-    }
-
-
-def weld_check(task: Task, timed: TimedPlan) -> WeldCheck:
-    """The welder's figures of a timed plan (:func:`weldopt.planning.weld_checks.verify_weld`)."""
-    import math
-
-    from weldopt.planning.weld_checks import verify_weld
-
-    o = task.optimize
-    nominal = None
-    if task.torch is not None:
-        nominal = (math.degrees(task.torch.work), math.degrees(task.torch.travel))
-    tool_axis = o.orientation == "tool_axis"
-    return verify_weld(
-        task.robot,
-        timed.trajectory,
-        task.seam,
-        task.workpiece.normal,
-        speed=task.speed,
-        nominal_deg=nominal,
-        window_deg=(o.work_angle_window_deg, o.travel_angle_window_deg) if tool_axis else (0, 0),
-        weave=task.weave,
-        polyline=task.polyline,
-        blends=task.blends,
-        steady=timed.cruise_windows,
-        frame=task.frame,
-        tcp=timed.tcp,
-    )
+        return self.result.trajectory
 
 
 def plan_task(
@@ -138,23 +92,23 @@ def plan_task(
     problem: SeamNLP | None = None,
     nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
 ) -> PlanOutcome:
-    """Plan a task in memory: seam path, time law, verification (no files).
+    """Plan a task in memory through the one stage chain (no files).
 
-    Stages: IK branches and the seam NLP (:func:`weldopt.planning.seam_plan.plan_seam`), the
-    time law (:func:`weldopt.planning.timeline.time_parametrize`), the independent
-    verification (:func:`weldopt.planning.verify.verify_trajectory`); each is called with the
-    task's values it needs. :func:`run_plan` writes the result into a plan folder.
+    The task's seams go through :func:`weldopt.planning.plan.plan_seams` (branches, seam NLP,
+    time law with its timeline, weld checks, verification per seam; in a cell, the clearance
+    rows, air moves and the collision proof), each stage called with the task's values it needs.
+    :func:`run_plan` writes the result into a plan folder.
 
     Args:
         task: The task.
-        branch: Force an IK branch (label).
-        all_branches: Solve every usable branch and keep the best.
+        branch: Force an IK branch (label) on every seam; a seam's own ``branch`` key wins.
+        all_branches: Solve every usable branch of each seam and keep its best.
         on_stage: Called with a short description as each stage starts (progress display).
-        problem: A built seam NLP to reuse (:func:`weldopt.planning.seam_plan.plan_seam`'s
-            ``problem``; rebuilt when its sample count or formulation does not fit).
+        problem: A built seam NLP to reuse for a seam without a cell
+            (:func:`weldopt.planning.seam_plan.plan_seam`'s ``problem``; rebuilt when its sample
+            count or formulation does not fit).
         nlp: ``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples (a
-            cache, as a study's workers keep), for the task's seam when ``problem`` is not given
-            and for each seam of a job (whose ``tool_axis`` seams have clearance rows).
+            cache, as a study's workers keep), for every seam.
 
     Returns:
         The outcome (``files`` empty).
@@ -162,22 +116,31 @@ def plan_task(
     Raises:
         WeldoptError: A stage failed (unreachable, infeasible, solver, limits, bad option);
             a trajectory that fails its verification raises
-            :class:`~weldopt.errors.LimitViolation` naming the worst violation.
+            :class:`~weldopt.errors.LimitViolation` naming the worst violation. An error raised
+            for a seam carries ``.seam``, the seam's name.
     """
     from weldopt._interrupts import interrupts_kept
+    from weldopt.plan_report import plan_report
+    from weldopt.planning.plan import plan_seams
 
-    stage = on_stage or (lambda _msg: None)
-    try:
-        # native code (CasADi building or solving the NLP, ruckig, coal) may swallow a Ctrl-C;
-        # one seen anywhere in the stages is raised when they return, before anything is written
-        with interrupts_kept():
-            return _plan_task(task, branch, all_branches, stage, problem, nlp)
-    except Infeasible as exc:
-        if task.weave is None:
-            raise
-        from weldopt.core.weave import weave_infeasible
-
-        raise weave_infeasible(exc, task.weave, task.speed) from None
+    # native code (CasADi building or solving the NLP, ruckig, coal) may swallow a Ctrl-C;
+    # one seen anywhere in the stages is raised when they return, before anything is written
+    with interrupts_kept():
+        result = plan_seams(
+            task.robot,
+            task.seams,
+            task.workpiece,
+            task.optimize,
+            cell=task.cell,
+            sequence=task.sequence,
+            home=task.timing.home,
+            branch=branch,
+            all_branches=all_branches,
+            on_stage=on_stage,
+            problem=problem,
+            nlp=nlp,
+        )
+    return PlanOutcome(result=result, report=plan_report(task, result))
 
 
 def plan_task_seam(
@@ -187,131 +150,51 @@ def plan_task_seam(
     all_branches: bool = False,
     problem: SeamNLP | None = None,
 ) -> SeamPlan:
-    """:func:`weldopt.planning.seam_plan.plan_seam` called with ``task``'s values.
+    """The first seam's path stage alone (:func:`weldopt.planning.seam_plan.plan_seam`), no cell.
 
-    The one place that maps a task (its robot, samples, ``[optimize]``, speed, workpiece, seam
-    and home) to the seam stage's typed arguments.
+    Maps the task's first seam (its samples, speed, geometry, home and branch), robot,
+    ``[optimize]`` and workpiece to the seam stage's typed arguments.
     """
+    spec = task.first
     return plan_seam(
         task.robot,
-        task.samples(),
+        spec.samples(),
         task.optimize,
-        speed=task.speed,
+        speed=spec.speed,
         workpiece=task.workpiece,
-        seam=task.seam,
-        home=task.timing.home,
-        branch=branch,
+        seam=spec.seam,
+        home=spec.timing.home,
+        branch=spec.branch or branch,
         all_branches=all_branches,
         problem=problem,
     )
 
 
-def _plan_task(
-    task: Task,
-    branch: str | None,
-    all_branches: bool,
-    stage: Callable[[str], None],
-    problem: SeamNLP | None = None,
-    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
-) -> PlanOutcome:
-    from weldopt.planning.timeline import time_parametrize
-    from weldopt.planning.verify import verify_trajectory
+def _weld_plots(task: Task, result: PlanResult, folder: Path) -> list[str]:
+    """``angles.png`` and, with a woven seam, ``weave.png`` into ``folder``; their names.
 
-    if task.job is not None:
-        return _plan_job(task, stage, nlp)
-    if problem is None and nlp is not None:
-        problem = nlp(task.samples(), 0)
-    stage("IK branches and seam NLP")
-    seam = plan_task_seam(task, branch=branch, all_branches=all_branches, problem=problem)
-    stage("time law (ruckig)")
-    timed = time_parametrize(
-        task.robot,
-        seam.path,
-        seam.travel,
-        task.timing,
-        task.workpiece,
-        seam=task.seam,
-        frame=task.frame,
-        step=task.step,
-    )
-    stage("verification")
-    ver = verify_trajectory(
-        task.robot,
-        timed.trajectory,
-        samples=seam.samples,
-        speed=None if task.weave is not None else task.speed,  # woven: the progress speed
-        workpiece=task.workpiece,
-        steady=timed.cruise_windows,
-        frame=task.frame,
-        tcp=timed.tcp,
-    )
-    ver.raise_for_violations()  # LimitViolation naming the worst one
-    weld = weld_check(task, timed)
-    weld.raise_for_violations()
-    report = plan_report(task, seam)
-    report["timing"] = timed.report()
-    report["verification"] = ver.as_dict()
-    report["weld"] = weld.as_dict()
-    return PlanOutcome(seam=seam, timed=timed, verification=ver, report=report)
-
-
-def _plan_job(
-    task: Task,
-    stage: Callable[[str], None],
-    nlp: Callable[[SeamSamples, int], SeamNLP] | None = None,
-) -> PlanOutcome:
-    """A task with the cell keys: :func:`weldopt.planning.job.plan_job`, and its report."""
-    from weldopt.planning.job import plan_job
-
-    assert task.job is not None
-    job = plan_job(
-        task.robot,
-        task.job,
-        task.workpiece,
-        task.optimize,
-        task.timing,
-        on_stage=stage,
-        nlp=nlp,
-    )
-    first = job.plans[0]
-    report = plan_report(task, first.plan)
-    traj = job.trajectory
-    report["timing"] = {
-        "duration_s": traj.duration,
-        "dt_s": traj.dt,
-        "n_samples": len(traj),
-        "phase_durations_s": {
-            p: float((traj.phase == p).sum()) * traj.dt
-            for p in ("approach", "weld", "retract", "air")
-        },
-        "seams": [p.timed.report() for p in job.plans],
-    }
-    report["verification"] = {
-        "seams": [{"seam": p.name, **p.verification.as_dict()} for p in job.plans]
-    }
-    report["job"] = job.report()
-    report["collision"] = job.collision
-    return PlanOutcome(
-        seam=first.plan, timed=first.timed, verification=first.verification, report=report, job=job
-    )
-
-
-def _weld_plots(task: Task, traj: Trajectory, folder: Path) -> list[str]:
-    """``angles.png`` and, with a weave, ``weave.png`` into ``folder``; their names."""
+    One panel per seam (its own plan's arc-on samples, measured by FK against its own geometry).
+    """
     import math
 
     from weldopt.plan_files import WELD_PLOTS
     from weldopt.planning.weld_checks import weld_series
     from weldopt.plots import plot_torch_angles, plot_weave
 
-    series = weld_series(task.robot, traj, task.seam, task.workpiece.normal, task.frame)
-    nominal = None
-    if task.torch is not None:
-        nominal = (math.degrees(task.torch.work), math.degrees(task.torch.travel))
-    plot_torch_angles(series, nominal, folder / WELD_PLOTS[0])
-    if task.weave is None:
+    angles, weaves = [], []
+    for r in result.seams:
+        spec = r.spec
+        series = weld_series(task.robot, r.timed.trajectory, spec.seam, spec.normal, task.frame)
+        nominal = None
+        if spec.torch is not None:
+            nominal = (math.degrees(spec.torch.work), math.degrees(spec.torch.travel))
+        angles.append((spec.name, series, nominal))
+        if spec.weave is not None:
+            weaves.append((spec.name, series, spec.weave.amplitude))
+    plot_torch_angles(angles, folder / WELD_PLOTS[0])
+    if not weaves:
         return [WELD_PLOTS[0]]
-    plot_weave(series, task.weave.amplitude, folder / WELD_PLOTS[1])
+    plot_weave(weaves, folder / WELD_PLOTS[1])
     return list(WELD_PLOTS)
 
 
@@ -377,19 +260,18 @@ def _plan_into(
     provenance = Provenance.of(task)
     stage = on_stage or (lambda _msg: None)
     planned = plan_task(task, branch=branch, all_branches=all_branches, on_stage=stage)
-    seam, report = planned.seam, planned.report
+    report = planned.report
     traj = planned.trajectory
     stage("writing files")
     tmp = folder.stage()
+    results = planned.seams
+    q = np.concatenate([r.plan.path.q for r in results])
+    cols = [np.concatenate([r.plan.path.s for r in results]), *q.T]
+    header = ["s", *[f"q{i}" for i in range(1, 7)]]
     if planned.job is not None:  # every seam's path, in the order welded, with its name
-        plans = planned.job.plans
-        q = np.concatenate([p.plan.path.q for p in plans])
-        cols = [np.concatenate([p.plan.path.s for p in plans]), *q.T]
-        names_ = np.concatenate([np.full(len(p.plan.path.s), p.name) for p in plans])
-        write_csv(tmp / PATH_CSV, ["s", *[f"q{i}" for i in range(1, 7)], "seam"], [*cols, names_])
-    else:
-        q = seam.path.q
-        write_csv(tmp / PATH_CSV, ["s", *[f"q{i}" for i in range(1, 7)]], [seam.path.s, *q.T])
+        cols.append(np.concatenate([np.full(len(r.plan.path.s), r.name) for r in results]))
+        header.append("seam")
+    write_csv(tmp / PATH_CSV, header, cols)
     traj.write_csv(tmp / TRAJECTORY_CSV)
     write_json(tmp / REPORT_JSON, report)
     names = list(PLAN_FILES)
@@ -402,7 +284,7 @@ def _plan_into(
         plot_joint_trajectory(traj, task.robot, tmp / PLAN_PLOTS[0])
         plot_tcp_speed(traj, task.robot, task.speed, tmp / PLAN_PLOTS[1])
         names.extend(PLAN_PLOTS)
-        names.extend(_weld_plots(task, traj, tmp))
+        names.extend(_weld_plots(task, planned.result, tmp))
     changed = provenance.changed()
     if changed:
         raise InputError(

@@ -246,7 +246,7 @@ class Provenance:
 
     @classmethod
     def of(cls, task: Any) -> Provenance:
-        """Read the task's file and its robot's file now (:class:`weldopt.task.Task`)."""
+        """Read the task's file and its robot's file now (:class:`weldopt.taskfile.Task`)."""
 
         def snap(p: Any) -> tuple[Path | None, bytes | None]:
             if not p:

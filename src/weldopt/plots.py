@@ -337,44 +337,60 @@ def plot_tcp_speed(
 
 
 def plot_torch_angles(
-    series: dict[str, np.ndarray], nominal_deg: tuple[float, float] | None, path: str | Path
+    panels: list[tuple[str, dict[str, np.ndarray], tuple[float, float] | None]], path: str | Path
 ) -> Path:
-    """``angles.png``: the measured work and travel angles against the progress, nominal dashed.
+    """``angles.png``: each seam's measured work and travel angles against its progress.
 
     Args:
-        series: :func:`weldopt.planning.weld_checks.weld_series`.
-        nominal_deg: ``(work, travel)`` [deg], or ``None``.
+        panels: Per seam: its name, :func:`weldopt.planning.weld_checks.weld_series` of its own
+            plan, and its nominal ``(work, travel)`` [deg] (dashed) or ``None``.
         path: The PNG.
     """
-    fig, axes = new_figure(2, 1, figsize=(8, 5), sharex=True)
-    s_mm = series["s"] * 1e3
-    for ax, key, j, label in (
-        (axes[0], "work_deg", 0, "work angle [deg]"),
-        (axes[1], "travel_deg", 1, "travel angle [deg] (> 0 push)"),
-    ):
-        ax.plot(s_mm, series[key], lw=1.2, label="realised (FK of the samples)")
-        if nominal_deg is not None:
-            ax.axhline(nominal_deg[j], ls="--", color="k", lw=1, label="nominal")
-            lo, hi = float(series[key].min()), float(series[key].max())
-            pad = max(0.1, 0.2 * (hi - lo))
-            ax.set_ylim(min(lo, nominal_deg[j]) - pad, max(hi, nominal_deg[j]) + pad)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
-    axes[1].set_xlabel("along-seam progress s [mm] (arc on)")
-    axes[0].set_title("torch angles along the seam")
+    n = len(panels)
+    fig, axes = new_figure(2, n, figsize=(8 if n == 1 else 5 * n, 5), sharex="col", squeeze=False)
+    for c, (name, series, nominal_deg) in enumerate(panels):
+        s_mm = series["s"] * 1e3
+        for r, key, label in (
+            (0, "work_deg", "work angle [deg]"),
+            (1, "travel_deg", "travel angle [deg] (> 0 push)"),
+        ):
+            ax = axes[r][c]
+            ax.plot(s_mm, series[key], lw=1.2, label="realised (FK of the samples)")
+            if nominal_deg is not None:
+                ax.axhline(nominal_deg[r], ls="--", color="k", lw=1, label="nominal")
+                lo, hi = float(series[key].min()), float(series[key].max())
+                pad = max(0.1, 0.2 * (hi - lo))
+                ax.set_ylim(min(lo, nominal_deg[r]) - pad, max(hi, nominal_deg[r]) + pad)
+            if c == 0:
+                ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        axes[1][c].set_xlabel("along-seam progress s [mm] (arc on)")
+        axes[0][c].set_title(
+            "torch angles along the seam" if n == 1 else f"torch angles: seam {name!r}"
+        )
     return save_figure(fig, path)
 
 
-def plot_weave(series: dict[str, np.ndarray], amplitude: float, path: str | Path) -> Path:
-    """``weave.png``: the TCP's lateral offset (along b, in the plate) against the progress."""
-    fig, ax = new_figure(figsize=(9, 3.5))
-    ax.plot(series["s"] * 1e3, series["lateral"] * 1e3, lw=1.0, label="TCP lateral offset (FK)")
-    for y in (amplitude, -amplitude):
-        ax.axhline(y * 1e3, ls="--", color="k", lw=0.8)
-    ax.set_xlabel("along-seam progress s [mm] (arc on)")
-    ax.set_ylabel("offset along b = n x t [mm]")
-    ax.set_title(f"weave: nominal amplitude +-{amplitude * 1e3:g} mm dashed")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+def plot_weave(panels: list[tuple[str, dict[str, np.ndarray], float]], path: str | Path) -> Path:
+    """``weave.png``: each woven seam's TCP lateral offset (along b, in the plate) against its progress.
+
+    Args:
+        panels: Per woven seam: its name, its :func:`weldopt.planning.weld_checks.weld_series`
+            and the weave's nominal amplitude [m] (dashed).
+        path: The PNG.
+    """
+    n = len(panels)
+    fig, axes = new_figure(n, 1, figsize=(9, 3.5 * n), squeeze=False)
+    for k, (name, series, amplitude) in enumerate(panels):
+        ax = axes[k][0]
+        ax.plot(series["s"] * 1e3, series["lateral"] * 1e3, lw=1.0, label="TCP lateral offset (FK)")
+        for y in (amplitude, -amplitude):
+            ax.axhline(y * 1e3, ls="--", color="k", lw=0.8)
+        ax.set_xlabel("along-seam progress s [mm] (arc on)")
+        ax.set_ylabel("offset along b = n x t [mm]")
+        what = "weave" if n == 1 else f"seam {name!r} weave"
+        ax.set_title(f"{what}: nominal amplitude +-{amplitude * 1e3:g} mm dashed")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
     return save_figure(fig, path)

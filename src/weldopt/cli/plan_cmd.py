@@ -93,11 +93,13 @@ def add_force_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def print_branch_report(out: object, report: object) -> None:
+def print_branch_report(
+    out: object, report: object, title: str = "IK branches along the seam"
+) -> None:
     """Print the 8-branch table."""
     from rich.table import Table
 
-    t = Table(title="IK branches along the seam")
+    t = Table(title=title)
     t.add_column("branch", no_wrap=True)
     t.add_column("usable", justify="center")
     t.add_column("start dist \\[rad]", justify="right")
@@ -114,24 +116,85 @@ def print_branch_report(out: object, report: object) -> None:
     out.print(t)  # type: ignore[attr-defined]
 
 
+def print_seam(out: object, r: object, *, all_branches: bool, named: bool) -> None:
+    """One seam's branch table, ranking (``--all-branches``) and ``path:`` line."""
+    import numpy as np
+    from rich.table import Table
+
+    seam = r.plan  # type: ignore[attr-defined]
+    name = r.name  # type: ignore[attr-defined]
+    prefix = f"seam {name!r}: " if named else ""
+    print_branch_report(out, seam.branches, title=f"{prefix}IK branches along the seam")
+    if all_branches and len(seam.candidates) > 1:
+        from weldopt.planning.seam_plan import RANKING_RULE, rank_paths
+
+        t = Table(
+            title=f"{prefix}solved branches, best first", caption=f"ranking: {RANKING_RULE}"
+        )
+        for c in (
+            "branch",
+            "status",
+            "limit margin [% of range]",
+            "objective",
+            "iterations",
+            "joint motion \\[rad]",
+        ):
+            t.add_column(c)
+        for p in rank_paths(seam.candidates):
+            mark = " <- chosen" if p is seam.path else ""
+            t.add_row(
+                p.branch + mark,
+                p.status,
+                f"{100 * p.extras['min_limit_margin']:.1f} %",
+                f"{p.objective:.6g}",
+                str(p.iterations),
+                f"{p.extras['joint_motion_rad']:.3f}",
+            )
+        out.print(t)  # type: ignore[attr-defined]
+    p = seam.path
+    out.print(  # type: ignore[attr-defined]
+        f"{prefix}path: branch [bold]{p.branch}[/], IPOPT {p.ipopt_status} in {p.iterations} "
+        f"iterations (build {p.build_time_s * 1e3:.0f} ms, solve {p.solve_time_s * 1e3:.0f} ms, "
+        f"{p.extras['formulation']}); max errors {p.max_position_error_m:.1e} m, "
+        f"{p.max_orientation_error_rad:.1e} rad"
+    )
+    if p.extras.get("formulation") == "tool_axis":
+        x = p.extras
+        saved = (
+            1.0 - x["joint_motion_rad"] / x["seed_joint_motion_rad"]
+            if x["seed_joint_motion_rad"]
+            else 0.0
+        )
+        out.print(  # type: ignore[attr-defined]
+            f"{prefix}tool_axis: joint motion {x['joint_motion_rad']:.3f} rad against "
+            f"{x['seed_joint_motion_rad']:.3f} rad with the orientation fixed ({saved:+.0%} saved); "
+            f"smallest limit margin {x['min_limit_margin']:.1%} against {x['seed_min_limit_margin']:.1%}; "
+            f"torch turned from its nominal orientation by up to "
+            f"{np.degrees(x['rotation_from_nominal_rad']):.1f} deg (roll about the axis, and tilt within the windows)"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan and print a summary."""
     import sys
-
-    import numpy as np
 
     from weldopt.cli._common import console
     from weldopt.errors import WeldoptError
     from weldopt.pipeline import run_plan
     from weldopt.plan_folder import open_plan_folder
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     out = console()
     err = console(stderr=True)
     task = load_task(args.task)
+    seams = "; ".join(
+        f"{'' if len(task.seams) == 1 else repr(s.name) + ': '}{len(s.samples())} samples, "
+        f"{s.seam.length:.3f} m at {s.speed * 1000:.1f} mm/s"
+        for s in task.seams
+    )
     out.print(
-        f"[bold]weldopt plan[/]: {task.path}{bundled_note(task.path)} ({len(task.samples())} "
-        f"samples, {task.seam.length:.3f} m at {task.speed * 1000:.1f} mm/s, robot {task.robot.name})"
+        f"[bold]weldopt plan[/]: {task.path}{bundled_note(task.path)} ({seams}, "
+        f"robot {task.robot.name})"
     )
     folder = None
     try:
@@ -150,83 +213,35 @@ def run(args: argparse.Namespace) -> int:
         if folder is not None:  # opened: say what the folder holds now
             print(f"weldopt plan: failed; {folder.after_failure()}", file=sys.stderr)
         raise
-    seam = outcome.seam
-    print_branch_report(out, seam.branches)
-    if args.all_branches and len(seam.candidates) > 1:
-        from rich.table import Table
-
-        from weldopt.planning.seam_plan import RANKING_RULE, rank_paths
-
-        t = Table(title="solved branches, best first", caption=f"ranking: {RANKING_RULE}")
-        for c in (
-            "branch",
-            "status",
-            "limit margin [% of range]",
-            "objective",
-            "iterations",
-            "joint motion \\[rad]",
-        ):
-            t.add_column(c)
-        for r in rank_paths(seam.candidates):
-            mark = " <- chosen" if r is seam.path else ""
-            t.add_row(
-                r.branch + mark,
-                r.status,
-                f"{100 * r.extras['min_limit_margin']:.1f} %",
-                f"{r.objective:.6g}",
-                str(r.iterations),
-                f"{r.extras['joint_motion_rad']:.3f}",
-            )
-        out.print(t)
-    p = seam.path
-    out.print(
-        f"path: branch [bold]{p.branch}[/], IPOPT {p.ipopt_status} in {p.iterations} iterations "
-        f"(build {p.build_time_s * 1e3:.0f} ms, solve {p.solve_time_s * 1e3:.0f} ms, {p.extras['formulation']}); "
-        f"max errors {p.max_position_error_m:.1e} m, {p.max_orientation_error_rad:.1e} rad"
-    )
-    if p.extras.get("formulation") == "tool_axis":
-        x = p.extras
-        saved = (
-            1.0 - x["joint_motion_rad"] / x["seed_joint_motion_rad"]
-            if x["seed_joint_motion_rad"]
-            else 0.0
-        )
-        out.print(
-            f"tool_axis: joint motion {x['joint_motion_rad']:.3f} rad against "
-            f"{x['seed_joint_motion_rad']:.3f} rad with the orientation fixed ({saved:+.0%} saved); "
-            f"smallest limit margin {x['min_limit_margin']:.1%} against {x['seed_min_limit_margin']:.1%}; "
-            f"torch turned from its nominal orientation by up to "
-            f"{np.degrees(x['rotation_from_nominal_rad']):.1f} deg (roll about the axis, and tilt within the windows)"
-        )
-    rep = outcome.report
-    timing = rep.get("timing", {})
-    if "phase_durations_s" in timing:
-        d = timing["phase_durations_s"]
+    result = outcome.result
+    for r in result.seams:
+        print_seam(out, r, all_branches=args.all_branches, named=outcome.job is not None)
+    if outcome.job is None:
+        r = result.seams[0]
+        d = r.timed.phase_durations
         out.print("trajectory: " + ", ".join(f"{k} {v:.2f} s" for k, v in d.items()))
-    ver = rep.get("verification", {})
-    for v in ver.get("seams", []):  # a job: one verification per seam
-        ok = "[green]ok[/]" if v.get("ok") else "[red]failed[/]"
-        out.print(f"verification of seam {v['seam']!r}: {ok} — " + v.get("summary", ""))
-    if "collision" in rep:
-        c = rep["collision"]
+        v = r.verification
         out.print(
-            f"collision: checked, min distance {c['min_distance_m'] * 1e3:.1f} mm "
-            f"({c['closest']['robot_part']} to {c['closest']['body']!r} at t = "
-            f"{c['closest']['t_s']:.2f} s, {c['closest']['phase']}), margin {c['margin_m'] * 1e3:g} mm"
+            f"verification: {'[green]ok[/]' if v.ok else '[red]failed[/]'} — {v.summary}"
         )
-    if "job" in rep:
-        j = rep["job"]
-        order = ", ".join(
-            f"{o['seam']}{' (reversed)' if o['reversed'] else ''}" for o in j["order"]
-        )
+    else:
+        job = outcome.job
+        for r in result.seams:
+            v = r.verification
+            ok = "[green]ok[/]" if v.ok else "[red]failed[/]"
+            out.print(f"verification of seam {r.name!r}: {ok} — {v.summary}")
+        c, k = job.closest
+        traj = result.trajectory
         out.print(
-            f"job: {order}; cycle {j['cycle_duration_s']:.2f} s (weld {j['weld_duration_s']:.2f} s, "
-            f"air {j['air_duration_s']:.2f} s)"
+            f"collision: checked, min distance {c.min_distance_m * 1e3:.1f} mm "
+            f"({c.robot_part} to {c.body!r} at t = {traj.t[k]:.2f} s, {traj.phase[k]}), "
+            f"margin {job.margin_m * 1e3:g} mm"
         )
-    if ver and "seams" not in ver:
+        order = ", ".join(f"{n}{' (reversed)' if rev else ''}" for n, rev in job.order)
+        cyc = outcome.report["job"]
         out.print(
-            f"verification: {'[green]ok[/]' if ver.get('ok') else '[red]failed[/]'} — "
-            + ver.get("summary", "")
+            f"job: {order}; cycle {traj.duration:.2f} s (weld {cyc['weld_duration_s']:.2f} s, "
+            f"air {cyc['air_duration_s']:.2f} s)"
         )
     for f in outcome.files:
         out.print(f"  wrote {f}")
@@ -238,28 +253,23 @@ def run(args: argparse.Namespace) -> int:
     if args.view:
         from weldopt.viewer.viewer import serve_and_play
 
-        job = getattr(task, "job", None)
+        spec = task.job
         serve_and_play(
             task.robot,
             outcome.trajectory,
             workpiece=task.workpiece,
             seam_points=task.samples().p,
             zmq_url=args.zmq_url,
-            **({} if job is None else _job_view(job, rep)),
+            **({} if spec is None else _job_view(spec, outcome.report)),
         )
     return status
 
 
 def _job_view(job: object, report: dict) -> dict:
     """The viewer's job keywords: the cell, the reported closest approach, the other seams."""
-    from weldopt.core.seam import discretize
-
     collision = report.get("collision")
     return {
         "cell": job.cell,  # type: ignore[attr-defined]
         "closest": collision.get("closest") if isinstance(collision, dict) else None,
-        "more_seams": [
-            discretize(s.seam, s.orientation, s.step).p
-            for s in job.seams[1:]  # type: ignore[attr-defined]
-        ],
+        "more_seams": [s.samples().p for s in job.seams[1:]],  # type: ignore[attr-defined]
     }

@@ -124,7 +124,7 @@ def _simulate_into(folder: PlanFolder, args: argparse.Namespace) -> int:
     from weldopt.plan_files import SIMULATION_DEG_CSV
     from weldopt.resources import example_path
     from weldopt.simulation.simulate import simulate
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     out = console()
     err = console(stderr=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -10,12 +11,25 @@ import numpy as np
 from weldopt._io import read_csv, write_csv
 from weldopt.errors import InputError
 
-__all__ = ["Trajectory", "PHASES", "JOB_PHASES", "TRAJECTORY_HEADER", "TRAJECTORY_EXTRA"]
+__all__ = ["Phase", "Trajectory", "PHASES", "JOB_PHASES", "TRAJECTORY_HEADER", "TRAJECTORY_EXTRA"]
 
-PHASES = ("approach", "weld", "retract")
+class Phase(StrEnum):
+    """The phase of a trajectory sample (``trajectory.csv``'s ``phase`` column)."""
+
+    APPROACH = "approach"
+    """From home (or the air move's end) down the approach line onto the seam start."""
+    WELD = "weld"
+    """On the seam: the gas and arc timeline at rest, and the travel."""
+    RETRACT = "retract"
+    """Up the retract line, and the move back home."""
+    AIR = "air"
+    """A job's moves between seams (and from and to home)."""
+
+
+PHASES = (Phase.APPROACH.value, Phase.WELD.value, Phase.RETRACT.value)
 """Phase labels, in the order they occur."""
 
-JOB_PHASES = (*PHASES, "air")
+JOB_PHASES = (*PHASES, Phase.AIR.value)
 """Phase labels of a job's trajectory: ``"air"`` for the moves between seams (and from and to home)."""
 
 TRAJECTORY_HEADER = (

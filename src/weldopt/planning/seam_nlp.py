@@ -581,3 +581,33 @@ class OptimizeOptions:
     max_iter: int = 200
     position_tol: float = 1e-6
     orientation_tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        """The options' range rules (the task reader names the file and field).
+
+        Raises:
+            OptionError: ``orientation`` unknown, ``max_iter`` not an integer in ``1 ..``
+                :data:`~weldopt.ceilings.MAX_SOLVER_ITERATIONS`, angle windows with a fixed
+                orientation or of 45 degrees or more.
+        """
+        from weldopt.errors import OptionError
+
+        if self.orientation not in ORIENTATION_MODES:
+            raise OptionError(
+                "orientation",
+                f"must be one of {', '.join(map(repr, ORIENTATION_MODES))}, got {self.orientation!r}",
+            )
+        m = self.max_iter
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
+            raise OptionError("max_iter", f"must be a positive integer, got {m!r}")
+        if m > MAX_SOLVER_ITERATIONS:
+            raise OptionError(
+                "max_iter",
+                f"{m:,} is more than the ceiling of {MAX_SOLVER_ITERATIONS:,} "
+                "(MAX_SOLVER_ITERATIONS); the seam NLP converges in tens of iterations",
+            )
+        windows = (self.work_angle_window_deg, self.travel_angle_window_deg)
+        if self.orientation == "fixed" and any(windows):
+            raise OptionError("orientation", "torch-angle windows need orientation = 'tool_axis'")
+        if max(windows) >= 45.0:
+            raise OptionError("work_angle_window_deg", "angle windows must be below 45 degrees")

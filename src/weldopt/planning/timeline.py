@@ -47,6 +47,10 @@ if TYPE_CHECKING:
 __all__ = ["TimingOptions", "SegmentTiming", "TimedPlan", "time_parametrize", "seam_travel_speed"]
 
 
+CORNER_MODES = ("stop", "blend")
+"""``corners``: the torch stops at a polyline corner, or the corner is blended by an arc."""
+
+
 @dataclass(frozen=True)
 class TimingOptions:
     """The ``[timing]`` table: time law and approach/retract moves.
@@ -83,6 +87,30 @@ class TimingOptions:
     preflow: float = 0.0
     burnback: float = 0.0
     postflow: float = 0.0
+
+    def __post_init__(self) -> None:
+        """The options' range rules (the task reader names the file and field).
+
+        Raises:
+            OptionError: ``dt`` over 0.1 s, ``air_speed_scale`` outside ``(0, 1]``, ``corners``
+                unknown, ``corners = "blend"`` without ``blend_radius`` or a radius without it.
+        """
+        from weldopt.errors import OptionError
+
+        if self.dt > 0.1:
+            raise OptionError("dt", f"must be at most 0.1 s, got {self.dt:g}")
+        if not 0.0 < self.air_speed_scale <= 1.0:
+            raise OptionError(
+                "air_speed_scale", f"must be in (0, 1], got {self.air_speed_scale:g}"
+            )
+        if self.corners not in CORNER_MODES:
+            raise OptionError(
+                "corners", f"must be one of 'stop', 'blend', got {self.corners!r}"
+            )
+        if self.corners == "blend" and self.blend_radius is None:
+            raise OptionError("blend_radius", 'corners = "blend" needs blend_radius [m]')
+        if self.corners != "blend" and self.blend_radius is not None:
+            raise OptionError("blend_radius", 'blend_radius needs corners = "blend"')
 
 
 @dataclass(frozen=True)
@@ -385,14 +413,6 @@ def _check_inputs(
             f"timing.standoff = {options.standoff:g} m is shorter than {MIN_STANDOFF * 1e3:g} mm: "
             "the approach and retract lines would be round-off, not motion; use a stand-off of a "
             "few mm or more"
-        )
-    if options.corners not in ("stop", "blend"):
-        raise InputError(
-            f"timing.corners = {options.corners!r} is not supported; choose 'stop' or 'blend'"
-        )
-    if not 0.0 < options.air_speed_scale <= 1.0:
-        raise InputError(
-            f"timing.air_speed_scale must be in (0, 1], got {options.air_speed_scale!r}"
         )
     return q_path, q_home
 

@@ -61,7 +61,7 @@ def _finite(name: str, value: Any) -> float:
 class ContactParams:
     """The ``[contact]`` table: a contact law and its parameters, checked at construction.
 
-    The task reader (:mod:`weldopt.task`) builds it from the table; a task without one has no
+    The task reader (:mod:`weldopt.taskfile`) builds it from the table; a task without one has no
     contact (``None``).
 
     Attributes:

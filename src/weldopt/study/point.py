@@ -163,12 +163,12 @@ def _num(x: Any) -> float:
 def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     """Plan one point in memory and return its row (the :data:`RESULT_COLUMNS`).
 
-    The task is built from the data (:func:`weldopt.task.task_from_data`) and planned by
+    The task is built from the data (:func:`weldopt.taskfile.task_from_data`) and planned by
     :func:`weldopt.pipeline.plan_task` with the worker's NLPs (:func:`nlp_for`, a job's seams
     too); nothing is written. A point that
     fails -- a value the task reader refuses, an unreachable seam, an infeasible speed, a
     violated limit -- gets the failure's :func:`status_word`, its message as ``reason``, and
-    the seam and sample the failure names (the seam index is 0 for the task's one seam).
+    the seam (by its name: ``seam`` for a ``[seam]`` task) and sample the failure names.
 
     Args:
         data: The task data at the point.
@@ -181,7 +181,7 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
         [s] and ``plan_time_s`` [s].
     """
     from weldopt.pipeline import plan_task
-    from weldopt.task import task_from_data
+    from weldopt.taskfile import task_from_data
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {c: "" for c in RESULT_COLUMNS}
@@ -198,18 +198,19 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
         row["reason"] = " | ".join(str(exc).splitlines()) or type(exc).__name__
         if not isinstance(exc, TaskFileError):
             seam = getattr(exc, "seam", None)
-            row["seam"] = 0 if seam is None else int(seam)
+            row["seam"] = "" if seam is None else str(seam)
             sample = getattr(exc, "sample", None)
             row["sample"] = "" if sample is None else int(sample)
     else:
-        report = outcome.report
+        result = outcome.result
         row["status"] = "ok"
-        row["branch"] = report["branch"]
-        row["min_limit_margin"] = _num(report["extras"].get("min_limit_margin"))
-        collision = report.get("collision")
-        if isinstance(collision, dict):
-            row["min_distance_m"] = _num(collision.get("min_distance_m"))
-        row["cycle_time_s"] = _num(report["timing"]["duration_s"])
+        row["branch"] = ";".join(r.branch for r in result.seams)
+        row["min_limit_margin"] = min(
+            _num(r.plan.path.extras.get("min_limit_margin")) for r in result.seams
+        )
+        if result.job is not None:
+            row["min_distance_m"] = result.job.closest[0].min_distance_m
+        row["cycle_time_s"] = result.trajectory.duration
     row["plan_time_s"] = time.perf_counter() - t0
     return row
 

@@ -429,7 +429,7 @@ def _write_best(study: Study, values: Sequence[float], out: Path, k: int) -> Pat
     """Plan one point again into the plan folder ``DIR/best/k`` (its task file kept beside)."""
     from weldopt.pipeline import run_plan
     from weldopt.study.toml_out import dumps
-    from weldopt.task import load_task
+    from weldopt.taskfile import load_task
 
     data = study.point_data(values)
     ref = data.get("robot")

@@ -11,7 +11,7 @@ A study file (TOML, see ``docs/study.md``)::
 
 The grid is the product of the sweeps, the first sweep varying slowest. A point is applied by
 changing the task file's parsed TOML data and building the task from it
-(:func:`weldopt.task.task_from_data`), so every check of the task reader applies at every point.
+(:func:`weldopt.taskfile.task_from_data`), so every check of the task reader applies at every point.
 """
 
 from __future__ import annotations

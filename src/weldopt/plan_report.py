@@ -1,0 +1,209 @@
+"""``report.json``, generated from the typed plan result in this one place.
+
+Nothing reads a result back out of this dict in memory: the CLI, the study, the plots and the
+viewer read :class:`~weldopt.planning.plan.PlanResult`. The dict keeps the keys that outside
+scripts read: for a one-seam task the top-level seam keys (``status``, ``branch``, ``timing``,
+``verification``, ``weld``, ...) as before; every task has the ``seams`` list, one entry per seam
+in the order welded (``name``, ``branch``, ``status``, ``weld``, ``events``, ``collision``, ...).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from weldopt.core.trajectory import Phase
+
+if TYPE_CHECKING:
+    from weldopt.planning.collision import Clearance
+    from weldopt.planning.plan import PlanResult, SeamResult
+    from weldopt.taskfile import Task
+
+__all__ = ["plan_report", "seam_entry"]
+
+
+def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
+    """The whole ``report.json`` of a plan."""
+    first = result.seams[0]
+    report = _path_section(task, first)
+    if result.job is None:
+        report["timing"] = first.timed.report()
+        report["verification"] = first.verification.as_dict()
+        report["weld"] = first.weld.as_dict()
+    else:
+        traj = result.trajectory
+        report["timing"] = {
+            "duration_s": traj.duration,
+            "dt_s": traj.dt,
+            "n_samples": len(traj),
+            "phase_durations_s": {
+                str(p): float((traj.phase == p).sum()) * traj.dt for p in Phase
+            },
+            "seams": [r.timed.report() for r in result.seams],
+        }
+        report["verification"] = {
+            "seams": [{"seam": r.name, **r.verification.as_dict()} for r in result.seams]
+        }
+        report["job"] = _job_section(result)
+        report["collision"] = _collision_section(result)
+    report["seams"] = [seam_entry(r, result) for r in result.seams]
+    return report
+
+
+def _path_section(task: Task, r: SeamResult) -> dict[str, Any]:
+    """The top-level seam keys (the first seam's, the only one of a ``[seam]`` task)."""
+    seam, path = r.plan, r.plan.path
+    return {
+        "status": path.status,
+        "ipopt_status": path.ipopt_status,
+        "branch": path.branch,
+        "formulation": path.extras.get("formulation"),
+        "orientation_mode": task.optimize.orientation,
+        "max_position_error_m": path.max_position_error_m,
+        "max_orientation_error_rad": path.max_orientation_error_rad,
+        "iterations": path.iterations,
+        "solve_time_s": path.solve_time_s,
+        "build_time_s": path.build_time_s,
+        "objective": path.objective,
+        "n_samples": len(seam.samples),
+        "seam_length_m": float(seam.samples.s[-1]),
+        "speed_m_s": r.spec.speed,
+        "task_file": str(Path(task.path).resolve()) if task.path else None,
+        "robot": task.robot.source or task.robot.name,
+        "branches": seam.branches.as_list(),
+        "candidates": [
+            {
+                "branch": c.branch,
+                "status": c.status,
+                "objective": c.objective,
+                "iterations": c.iterations,
+                "joint_motion_rad": c.extras.get("joint_motion_rad"),
+                "message": c.message,
+            }
+            for c in seam.candidates
+        ],
+        "extras": path.extras,
+    }
+
+
+def _clearance(c: Clearance | None, result: PlanResult, offset: int) -> dict[str, Any]:
+    if c is None:
+        return {"checked": False}
+    k = offset + c.sample
+    traj = result.trajectory
+    return {
+        "checked": True,
+        "min_distance_m": c.min_distance_m,
+        "min_proven_distance_m": c.min_proven_m,
+        "closest": {
+            "robot_part": c.robot_part,
+            "body": c.body,
+            "t_s": float(traj.t[k]),
+            "phase": str(traj.phase[k]),
+        },
+    }
+
+
+def seam_entry(r: SeamResult, result: PlanResult) -> dict[str, Any]:
+    """One seam's entry of ``report.json``'s ``seams`` list."""
+    plan, path = r.plan, r.plan.path
+    offset = r.rows.start if r.rows is not None else 0
+    return {
+        "name": r.name,
+        "reversed": r.spec.reversed,
+        "branch": r.branch,
+        "status": str(r.status),
+        "path_status": path.status,
+        "n_samples": len(plan.samples),
+        "seam_length_m": float(plan.samples.s[-1]),
+        "speed_m_s": float(r.timed.speed),
+        "max_position_error_m": path.max_position_error_m,
+        "max_orientation_error_rad": path.max_orientation_error_rad,
+        "phase_durations_s": r.timed.phase_durations,
+        "weld_duration_s": r.timed.phase_durations.get("weld", 0.0),
+        "torch": None if r.spec.torch is None else r.spec.torch.as_dict(),
+        "corners": str(r.spec.timing.corners),
+        "blend_radius_m": r.spec.timing.blend_radius,
+        "weave": None if r.spec.weave is None else _weave(r),
+        "weld": r.weld.as_dict(),
+        "verification": r.verification.as_dict(),
+        "events": r.events,
+        "collision": _clearance(r.clearance, result, offset),
+    }
+
+
+def _weave(r: SeamResult) -> dict[str, Any]:
+    w = r.spec.weave
+    assert w is not None
+    return {
+        "pattern": w.pattern,
+        "amplitude_m": w.amplitude,
+        "frequency_hz": w.frequency,
+        "dwell_left_s": w.dwell_left,
+        "dwell_right_s": w.dwell_right,
+        "dwell_center_s": w.dwell_center,
+    }
+
+
+def _job_section(result: PlanResult) -> dict[str, Any]:
+    job = result.job
+    assert job is not None
+    traj = result.trajectory
+    weld = float((traj.phase == Phase.WELD).sum()) * traj.dt
+    air = float((traj.phase == Phase.AIR).sum()) * traj.dt
+    return {
+        "order": [{"seam": n, "reversed": rev} for n, rev in job.order],
+        "seams": [
+            {
+                "name": r.name,
+                "reversed": r.spec.reversed,
+                "branch": r.branch,
+                "n_samples": len(r.plan.samples),
+                "seam_length_m": float(r.plan.samples.s[-1]),
+                "speed_m_s": float(r.timed.speed),
+                "max_position_error_m": r.plan.path.max_position_error_m,
+                "phase_durations_s": r.timed.phase_durations,
+                "weld_duration_s": r.timed.phase_durations.get("weld", 0.0),
+            }
+            for r in result.seams
+        ],
+        "air_moves": [
+            {
+                "method": m.method,
+                "n_samples": len(m.q),
+                "waypoints": len(m.waypoints),
+                "planning_time_s": m.planning_time_s,
+            }
+            for m in job.air_moves
+        ],
+        "cycle_duration_s": traj.duration,
+        "weld_duration_s": weld,
+        "air_duration_s": air,
+        "approach_retract_duration_s": traj.duration - weld - air,
+        "compute_time_s": result.compute_time_s,
+    }
+
+
+def _collision_section(result: PlanResult) -> dict[str, Any]:
+    job = result.job
+    assert job is not None
+    traj = result.trajectory
+    c, k = job.closest
+    n_samples = len(traj)
+    pairs = job.clearances[0].n_pairs
+    return {
+        "checked": True,
+        "margin_m": job.margin_m,
+        "min_distance_m": c.min_distance_m,
+        "min_proven_distance_m": job.min_proven_m,
+        "closest": {
+            "robot_part": c.robot_part,
+            "body": c.body,
+            "t_s": float(traj.t[k]),
+            "phase": str(traj.phase[k]),
+            "seam": str(traj.seam[k]) if traj.seam is not None else "",
+        },
+        "n_samples": n_samples,
+        "n_pairs": pairs,
+        "pairs": [list(p) for p in job.pair_names],
+    }

@@ -1,0 +1,441 @@
+"""The one stage chain: one seam or many, alone or in a cell, to a typed plan result.
+
+Every seam goes through the same stages (:func:`plan_one_seam`): the closed-form IK branches and
+the seam NLP (:func:`~weldopt.planning.seam_plan.plan_seam`, with clearance rows in a cell), the
+time law with its process timeline (:func:`~weldopt.planning.timeline.time_parametrize`), the
+weld checks (:func:`~weldopt.planning.weld_checks.verify_weld`) and the verification (limits,
+torques: :func:`~weldopt.planning.verify.verify_trajectory`; in a cell, collisions). Then
+:func:`plan_seams` either keeps the one seam's own trajectory (a seam without a cell: from home to
+home) or joins the seams by air moves and proves the whole job clear
+(:func:`~weldopt.planning.job.join_job`). So a seam says the same in a cell as alone: a woven,
+angle-defined or blended seam is checked against the bodies like any other sample.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from weldopt.errors import Infeasible, InputError, WeldoptError
+
+if TYPE_CHECKING:
+    from weldopt.core.seam import SeamSamples
+    from weldopt.core.trajectory import Trajectory
+    from weldopt.core.workpiece import Workpiece
+    from weldopt.kinematics.robot import Robot
+    from weldopt.planning.cell import Cell
+    from weldopt.planning.collision import Clearance, CollisionModel
+    from weldopt.planning.job import JobPlan, SequenceOptions
+    from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
+    from weldopt.planning.seam_plan import SeamPlan
+    from weldopt.planning.seam_spec import SeamSpec
+    from weldopt.planning.timeline import TimedPlan
+    from weldopt.planning.verification import Verification
+    from weldopt.planning.weld_checks import WeldCheck
+
+__all__ = ["SeamStatus", "SeamResult", "PlanResult", "plan_one_seam", "plan_seams", "NLPProvider"]
+
+NLPProvider = Callable[["SeamSamples", int], "SeamNLP"]
+"""``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples (a cache)."""
+
+
+class SeamStatus(StrEnum):
+    """A planned seam's status in the plan result (a seam that fails raises instead)."""
+
+    OK = "ok"
+    """Planned, timed, weld-checked and verified (and, in a cell, proven clear)."""
+
+
+@dataclass(frozen=True)
+class SeamResult:
+    """One seam of a plan, every stage's result.
+
+    Attributes:
+        spec: The seam as planned (reversed when welded from its end).
+        plan: Branches, candidates and the chosen joint path.
+        timed: The seam's own timed plan (from home to home) with its process timeline.
+        verification: The limits, torques, TCP speed and seam error of ``timed``.
+        weld: The welder's figures (angles, weave, blends, travel speed) of ``timed``.
+        clearance: The closest approach of the seam's block (approach, weld, retract) in the
+            plan's trajectory, or ``None`` without a cell.
+        rows: The seam's block in the plan's trajectory (for a seam without a cell, all of it).
+        t_offset_s: The plan trajectory's time at the seam plan's ``t = 0`` [s] (the seam's
+            events are shifted by it).
+    """
+
+    spec: SeamSpec
+    plan: SeamPlan
+    timed: TimedPlan
+    verification: Verification
+    weld: WeldCheck
+    clearance: Clearance | None = None
+    rows: slice | None = None
+    t_offset_s: float = 0.0
+
+    @property
+    def name(self) -> str:
+        """The seam's name."""
+        return self.spec.name
+
+    @property
+    def branch(self) -> str:
+        """The IK branch of the chosen path."""
+        return self.plan.path.branch
+
+    @property
+    def status(self) -> SeamStatus:
+        """Always :attr:`SeamStatus.OK`: a seam that fails a stage raises."""
+        return SeamStatus.OK
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """The process timeline's events (``gas_on``, ``arc_on``, ...) at plan times [s]."""
+        return [{**e, "t_s": e["t_s"] + self.t_offset_s} for e in self.timed.events]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A whole plan: every seam's result, the trajectory written, the job's joining.
+
+    Attributes:
+        seams: One result per seam, in the order welded.
+        trajectory: The plan's trajectory (``trajectory.csv``): the one seam's own plan, or the
+            job's, with its air moves.
+        job: The job's order, air moves and closest approaches (``None`` for a seam without a
+            cell).
+        compute_time_s: Wall time of the whole chain [s].
+    """
+
+    seams: tuple[SeamResult, ...]
+    trajectory: Trajectory
+    job: JobPlan | None = None
+    compute_time_s: float = 0.0
+
+    def seam(self, name: str) -> SeamResult:
+        """The result of the seam called ``name``.
+
+        Raises:
+            KeyError: No seam of that name.
+        """
+        for r in self.seams:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+
+def _for_seam(exc: WeldoptError, spec: SeamSpec, prefix: bool) -> WeldoptError:
+    """``exc`` with ``.seam`` set to the seam's name (and its label leading the message)."""
+    if getattr(exc, "seam", None) is None:
+        exc.seam = spec.name
+        if prefix:
+            exc.args = (f"{spec.label}: {exc.args[0] if exc.args else exc}", *exc.args[1:])
+    return exc
+
+
+def plan_one_seam(
+    robot: Robot,
+    spec: SeamSpec,
+    workpiece: Workpiece,
+    optimize: OptimizeOptions,
+    *,
+    model: CollisionModel | None = None,
+    branch: str | None = None,
+    all_branches: bool = False,
+    problem: SeamNLP | None = None,
+    nlp: NLPProvider | None = None,
+    name_in_message: bool = False,
+) -> SeamResult:
+    """Plan one seam through every stage.
+
+    Args:
+        robot: The robot (its tool applied).
+        spec: The seam.
+        workpiece: The plate (frame 0).
+        optimize: The seam NLP options.
+        model: The cell's collision model: the seam NLP gets clearance rows, the joint path and
+            the approach and retract lines are proven clear; ``None`` without a cell.
+        branch: An IK branch to force (the seam's own ``branch`` wins).
+        all_branches: Solve every usable branch and keep the best.
+        problem: A built seam NLP to reuse.
+        nlp: A provider of built seam NLPs (used when ``problem`` is not given).
+        name_in_message: Lead error messages with the seam's label (a job's seams).
+
+    Returns:
+        The seam's result (no ``clearance`` or ``rows`` yet: :func:`plan_seams` adds them).
+
+    Raises:
+        WeldoptError: A stage failed; ``.seam`` is the seam's name.
+    """
+    from weldopt.core.weave import weave_infeasible
+    from weldopt.planning.seam_clearance import SeamClearance, clearance_slots
+    from weldopt.planning.seam_plan import plan_seam
+    from weldopt.planning.timeline import time_parametrize
+    from weldopt.planning.verify import verify_trajectory
+
+    timing = spec.timing
+    try:
+        samples = spec.samples()
+        slots = clearance_slots(optimize.orientation) if model is not None else 0
+        if problem is None and nlp is not None:
+            problem = nlp(samples, slots)
+        plan = plan_seam(
+            robot,
+            samples,
+            optimize,
+            speed=spec.speed,
+            workpiece=workpiece,
+            seam=spec.seam,
+            home=timing.home,
+            branch=spec.branch or branch,
+            all_branches=all_branches,
+            problem=problem,
+            clearance=None if model is None else SeamClearance(model, float(timing.standoff)),
+        )
+        if model is not None:
+            _check_path(model, plan, optimize, spec.label)
+        timed = time_parametrize(
+            robot,
+            plan.path,
+            plan.travel,
+            timing,
+            workpiece,
+            seam=spec.seam,
+            frame="tcp",
+            step=spec.step,
+        )
+        ver = verify_trajectory(
+            robot,
+            timed.trajectory,
+            samples=plan.samples,
+            speed=None if spec.weave is not None else spec.speed,  # woven: the progress speed
+            workpiece=workpiece,
+            steady=timed.cruise_windows,
+            frame="tcp",
+            tcp=timed.tcp,
+        )
+        ver.raise_for_violations()  # LimitViolation naming the worst one
+        weld = _weld_check(robot, spec, optimize, timed, workpiece)
+        weld.raise_for_violations()
+        if model is not None:
+            from weldopt.planning.job import check_lines
+
+            check_lines(model, timed, spec.label)
+    except Infeasible as exc:
+        if spec.weave is not None:
+            exc = weave_infeasible(exc, spec.weave, spec.speed)
+        raise _for_seam(exc, spec, name_in_message) from None
+    except WeldoptError as exc:
+        raise _for_seam(exc, spec, name_in_message) from None
+    return SeamResult(spec=spec, plan=plan, timed=timed, verification=ver, weld=weld)
+
+
+def _check_path(
+    model: CollisionModel, plan: SeamPlan, optimize: OptimizeOptions, label: str
+) -> None:
+    """Prove the seam's joint path clear at its samples (the NLP kept the margin there)."""
+    from weldopt.planning.collision import CollisionFound, check_motion
+
+    try:
+        check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
+    except CollisionFound as exc:
+        rounds = plan.path.extras.get("clearance_rounds")
+        if rounds is not None:  # tool_axis: say what freedom was tried
+            exc.args = (
+                f"{exc.args[0]}; the free roll and the work/travel angle windows "
+                f"(±{optimize.work_angle_window_deg:g}°, ±{optimize.travel_angle_window_deg:g}°) "
+                f"could not keep the margin ({rounds} constrained re-solves): widen "
+                "optimize.work_angle_window_deg / travel_angle_window_deg or move the body",
+                *exc.args[1:],
+            )
+        raise
+
+
+def _weld_check(
+    robot: Robot,
+    spec: SeamSpec,
+    optimize: OptimizeOptions,
+    timed: TimedPlan,
+    workpiece: Workpiece,
+) -> WeldCheck:
+    """The welder's figures of a seam's timed plan (:func:`~weldopt.planning.weld_checks.verify_weld`)."""
+    from weldopt.planning.weld_checks import verify_weld
+
+    nominal = None
+    if spec.torch is not None:
+        nominal = (math.degrees(spec.torch.work), math.degrees(spec.torch.travel))
+    tool_axis = optimize.orientation == "tool_axis"
+    return verify_weld(
+        robot,
+        timed.trajectory,
+        spec.seam,
+        workpiece.normal if spec.torch is None else spec.normal,
+        speed=spec.speed,
+        nominal_deg=nominal,
+        window_deg=(
+            (optimize.work_angle_window_deg, optimize.travel_angle_window_deg)
+            if tool_axis
+            else (0.0, 0.0)
+        ),
+        weave=spec.weave,
+        polyline=spec.polyline,
+        blends=spec.blends,
+        steady=timed.cruise_windows,
+        frame="tcp",
+        tcp=timed.tcp,
+    )
+
+
+def plan_seams(
+    robot: Robot,
+    seams: Sequence[SeamSpec],
+    workpiece: Workpiece,
+    optimize: OptimizeOptions,
+    *,
+    cell: Cell | None = None,
+    sequence: SequenceOptions | None = None,
+    home: np.ndarray | None = None,
+    branch: str | None = None,
+    all_branches: bool = False,
+    on_stage: Callable[[str], None] | None = None,
+    problem: SeamNLP | None = None,
+    nlp: NLPProvider | None = None,
+) -> PlanResult:
+    """Plan every seam of a task and join them into one trajectory.
+
+    Args:
+        robot: The robot (its tool applied).
+        seams: The seams (frame 0), in the task's order; one without a cell.
+        workpiece: The plate (frame 0).
+        optimize: The seam NLP options.
+        cell: The cell (bodies, margin, torch capsule), or ``None``: one seam planned from home
+            to home by its own time law, no collision model.
+        sequence: The order options of a cell's seams.
+        home: The start and end configuration of a cell's job [rad] (``None``: the robot's).
+        branch: An IK branch to force on every seam (a seam's own ``branch`` wins).
+        all_branches: Solve every usable branch of every seam and keep each seam's best.
+        on_stage: Called with a short description as each stage starts (progress display).
+        problem: A built seam NLP to reuse for a seam without a cell.
+        nlp: A provider of built seam NLPs (a study's worker cache).
+
+    Returns:
+        The plan result.
+
+    Raises:
+        WeldoptError: A stage failed; an error raised for a seam carries ``.seam``, its name.
+        CollisionFound: At home (a body overlapping the robot), on a seam, or on the job.
+    """
+    t_wall = _time.perf_counter()
+    stage = on_stage or (lambda _msg: None)
+    if not seams:
+        raise InputError("a task needs at least one seam")
+    if cell is None:
+        if len(seams) != 1:
+            raise InputError("several seams need a cell (their air moves are proven in it)")
+        spec = seams[0]
+        stage("IK branches and seam NLP")
+        r = plan_one_seam(
+            robot,
+            spec,
+            workpiece,
+            optimize,
+            branch=branch,
+            all_branches=all_branches,
+            problem=problem,
+            nlp=nlp,
+        )
+        r = _replace(r, rows=slice(0, len(r.timed.trajectory)))
+        return PlanResult(
+            seams=(r,),
+            trajectory=r.timed.trajectory,
+            compute_time_s=_time.perf_counter() - t_wall,
+        )
+    return _plan_cell(
+        robot, seams, workpiece, optimize, cell, sequence, home, branch, all_branches, stage, nlp,
+        t_wall,
+    )
+
+
+def _replace(r: SeamResult, **kw: Any) -> SeamResult:
+    import dataclasses
+
+    return dataclasses.replace(r, **kw)
+
+
+def _plan_cell(
+    robot: Robot,
+    seams: Sequence[SeamSpec],
+    workpiece: Workpiece,
+    optimize: OptimizeOptions,
+    cell: Cell,
+    sequence: SequenceOptions | None,
+    home: np.ndarray | None,
+    branch: str | None,
+    all_branches: bool,
+    stage: Callable[[str], None],
+    nlp: NLPProvider | None,
+    t_wall: float,
+) -> PlanResult:
+    from weldopt.planning.collision import build_collision_model
+    from weldopt.planning.job import JobPiece, SequenceOptions, check_home, join_job, weld_rows
+
+    seq = sequence or SequenceOptions()
+    model = build_collision_model(robot, cell)
+    q_home = np.asarray(home if home is not None else robot.home, dtype=float)
+    check_home(model, q_home)
+    results: dict[tuple[int, int], SeamResult] = {}
+    for i, spec in enumerate(seams):
+        for d in range(seq.directions):
+            s = spec.run_reversed() if d else spec
+            stage(f"seam {spec.name!r}" + (" reversed" if d else ""))
+            results[(i, d)] = plan_one_seam(
+                robot,
+                s,
+                workpiece,
+                optimize,
+                model=model,
+                branch=branch,
+                all_branches=all_branches,
+                nlp=nlp,
+                name_in_message=True,
+            )
+    pieces = {
+        k: JobPiece(r.name, bool(k[1]), r.timed.trajectory, weld_rows(r.timed))
+        for k, r in results.items()
+    }
+    timing = seams[0].timing
+    import dataclasses
+
+    job = join_job(
+        model,
+        robot,
+        pieces,
+        [s.name for s in seams],
+        seq,
+        dataclasses.replace(timing, home=q_home),
+        on_stage=stage,
+    )
+    dt = job.trajectory.dt
+    out = []
+    for key, span, clear in zip(job.tour, job.seam_spans, job.seam_clearances, strict=True):
+        r = results[key]
+        rows = pieces[key].rows
+        out.append(
+            _replace(
+                r,
+                clearance=clear,
+                rows=span,
+                t_offset_s=(span.start - rows.start) * dt,
+            )
+        )
+    return PlanResult(
+        seams=tuple(out),
+        trajectory=job.trajectory,
+        job=job,
+        compute_time_s=_time.perf_counter() - t_wall,
+    )
