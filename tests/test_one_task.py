@@ -1,0 +1,207 @@
+"""Issue 22: one task model. A seam says the same in a cell as alone.
+
+The bundled ``examples/job_cell.toml`` plans, in a cell with a shelf and a clamp, a woven seam
+given by its work and travel angles, an L-shaped seam with a blended corner and a plain seam with
+its own ``[seam.process]`` timeline. Everything is measured here from ``trajectory.csv`` (read
+with :mod:`csv`) by a forward kinematics written in this file from the course arm's MDH table
+(not weldopt's), and against geometry written here: the seams, the blend arc, the boxes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests._export_reader import krl_ops, rapid_ops
+from weldopt.errors import WeldoptError
+from weldopt.pipeline import plan_task, run_plan
+from weldopt.taskfile import load_task
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+# The course arm (robot/simsys6.toml): l1 = 0.5 m, l2 = 0.4 m; rows (alpha, d, r), theta = q.
+MDH = [(0.0, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0), (0.0, 0.5, 0.0),
+       (-math.pi / 2, 0.0, 0.4), (math.pi / 2, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0)]  # fmt: skip
+TOOL = 0.2  # the task's straight torch along z6 [m]
+N = np.array([-1.0, 0.0, 0.0])  # the plate's normal (world = frame 0)
+
+
+def fk(q: np.ndarray) -> np.ndarray:
+    """``(K, 4, 4)`` T_0_tcp of ``(K, 6)`` joint rows, MDH: rotX(a) transX(d) rotZ(q) transZ(r)."""
+    K = len(q)
+    T = np.tile(np.eye(4), (K, 1, 1))
+    for j, (a, d, r) in enumerate(MDH):
+        ca, sa = math.cos(a), math.sin(a)
+        c, s = np.cos(q[:, j]), np.sin(q[:, j])
+        A = np.zeros((K, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 3] = c, -s, d
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = ca * s, ca * c, -sa, -sa * r
+        A[:, 2, 0], A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa * s, sa * c, ca, ca * r
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    tcp = np.eye(4)
+    tcp[2, 3] = TOOL
+    return T @ tcp
+
+
+def read_trajectory(path: Path) -> dict[str, np.ndarray]:
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    out = {
+        "t": np.array([float(r["t"]) for r in rows]),
+        "q": np.array([[float(r[f"q{i}"]) for i in range(1, 7)] for r in rows]),
+        "arc": np.array([r["arc_on"] in ("1", "True", "true") for r in rows]),
+        "gas": np.array([r["gas_on"] in ("1", "True", "true") for r in rows]),
+        "phase": np.array([r["phase"] for r in rows]),
+        "seam": np.array([r["seam"] for r in rows]),
+    }
+    return out
+
+
+def angles(T: np.ndarray, tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Work and travel angles [deg] of the torch axes ``T[:, :3, 2]`` about unit tangents."""
+    a = T[:, :3, 2]
+    b = np.cross(N, tangent)
+    down = -(a @ N)
+    work = np.degrees(np.arctan2(np.einsum("ij,ij->i", a, b), down))
+    travel = np.degrees(np.arctan2(np.einsum("ij,ij->i", a, tangent), down))
+    return work, travel
+
+
+def box_distance(p: np.ndarray, center, size) -> np.ndarray:
+    """Distance of points ``(K, 3)`` to an axis-aligned box (0 inside)."""
+    d = np.abs(p - np.asarray(center)) - 0.5 * np.asarray(size)
+    return np.linalg.norm(np.maximum(d, 0.0), axis=1)
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("job_cell") / "plan"
+    task = load_task(EXAMPLES / "job_cell.toml")
+    outcome = run_plan(task, folder)
+    return task, outcome, folder, read_trajectory(folder / "trajectory.csv")
+
+
+def _travel(tr, name: str, cut: float = 0.02):
+    """The arc-on moving rows of seam ``name`` farther than ``cut`` [m] from its ends, and FK."""
+    rows = np.flatnonzero((tr["seam"] == name) & tr["arc"])
+    T = fk(tr["q"][rows])
+    P = T[:, :3, 3]
+    step = np.r_[0.0, np.linalg.norm(np.diff(P, axis=0), axis=1)]
+    s = np.cumsum(step)
+    keep = (s > cut) & (s < s[-1] - cut)
+    return rows[keep], T[keep], s[keep]
+
+
+def test_the_seams_read_the_same_in_the_cell(planned):
+    task, outcome, _, _ = planned
+    assert [s.name for s in task.seams] == ["woven", "bracket", "plain"]
+    woven, bracket, plain = task.seams
+    assert woven.torch is not None and woven.weave is not None
+    assert bracket.blends and bracket.timing.corners == "blend"
+    assert plain.timing.preflow == 0.3 and woven.timing.preflow == 0.0
+    rep = outcome.report
+    assert [s["name"] for s in rep["seams"]] == ["woven", "bracket", "plain"]
+    for s in rep["seams"]:
+        assert s["status"] == "ok" and s["weld"]["violations"] == [], s["name"]
+        assert s["verification"]["ok"], s["name"]
+        assert s["collision"]["checked"] and s["collision"]["min_distance_m"] >= 0.005
+
+
+def test_woven_seam_angles_amplitude_frequency_by_fk(planned):
+    _, _, _, tr = planned
+    rows, T, _ = _travel(tr, "woven", cut=0.01)
+    work, travel = angles(T, np.tile([0.0, 1.0, 0.0], (len(T), 1)))
+    assert np.max(np.abs(work - 0.0)) < 0.05 and np.max(np.abs(travel - 5.0)) < 0.05
+    lateral = -(T[:, 2, 3] - 0.0)  # b = n x t = -z0
+    assert 0.5 * (lateral.max() - lateral.min()) == pytest.approx(0.002, rel=0.03)
+    t = tr["t"][rows]
+    up = np.flatnonzero((lateral[:-1] < 0) & (lateral[1:] >= 0))
+    assert (len(up) - 1) / (t[up[-1]] - t[up[0]]) == pytest.approx(1.5, rel=0.03)
+
+
+def _blend_tangent(P: np.ndarray) -> np.ndarray:
+    """The L's tangent: +y on the first leg, +z on the second, the 40 mm arc between (by hand)."""
+    r, corner = 0.04, np.array([0.8, 0.18, 0.24])
+    C = corner + np.array([0.0, -r, r])  # the arc's centre
+    t = np.zeros_like(P)
+    first, second = P[:, 1] <= C[1], P[:, 2] >= C[2]
+    t[first] = [0.0, 1.0, 0.0]
+    t[second] = [0.0, 0.0, 1.0]
+    arc = ~first & ~second
+    u = (P[arc] - C) / np.linalg.norm(P[arc] - C, axis=1)[:, None]
+    t[arc] = np.cross([1.0, 0.0, 0.0], u)
+    assert arc.sum() > 10  # samples on the arc
+    return t
+
+
+def test_blended_seam_speed_and_angles_through_the_corner(planned):
+    _, _, _, tr = planned
+    rows, T, _ = _travel(tr, "bracket", cut=0.03)
+    P = T[:, :3, 3]
+    dt = tr["t"][1] - tr["t"][0]
+    assert np.all(np.diff(rows) == 1)  # one piece: no stop at the corner
+    v = np.linalg.norm(np.diff(P, axis=0), axis=1) / dt
+    assert np.max(np.abs(v - 0.008)) / 0.008 < 0.005
+    work, travel = angles(T, _blend_tangent(P))
+    assert np.max(np.abs(work)) < 0.05 and np.max(np.abs(travel)) < 0.05
+    np.testing.assert_allclose(P[:, 0], 0.8, atol=1e-6)
+
+
+def test_plain_seam_angles_and_every_seam_gas_before_arc(planned):
+    task, _, _, tr = planned
+    _, T, _ = _travel(tr, "plain")
+    work, travel = angles(T, np.tile([0.0, 1.0, 0.0], (len(T), 1)))
+    assert np.max(np.abs(work)) < 0.05 and np.max(np.abs(travel)) < 0.05
+    dt = tr["t"][1] - tr["t"][0]
+    for spec in task.seams:
+        block = np.flatnonzero(tr["seam"] == spec.name)
+        gas, arc = tr["gas"][block], tr["arc"][block]
+        assert np.all(gas[arc])  # no arc without gas
+        lead = (np.flatnonzero(arc)[0] - np.flatnonzero(gas)[0]) * dt
+        assert lead == pytest.approx(spec.timing.preflow, abs=1.5 * dt), spec.name
+        tail = (np.flatnonzero(gas)[-1] - np.flatnonzero(arc)[-1]) * dt
+        assert tail == pytest.approx(spec.timing.burnback + spec.timing.postflow, abs=2 * dt)
+    assert not tr["gas"][tr["phase"] == "air"].any()
+
+
+def test_torch_clear_of_the_shelf_and_the_clamp_by_hand_geometry(planned):
+    _, _, _, tr = planned
+    T = fk(tr["q"])
+    radius, stickout = 0.02, 0.015
+    flange = T[:, :3, 3] - TOOL * T[:, :3, 2]
+    tip = T[:, :3, 3] - stickout * T[:, :3, 2]  # the capsule's axis ends short of the TCP
+    for center, size in (([0.74, 0.0, 0.15], [0.12, 0.24, 0.03]), ([0.77, 0.0, -0.07], [0.06, 0.3, 0.02])):
+        d = min(
+            box_distance(flange + f * (tip - flange), center, size).min()
+            for f in np.linspace(0.0, 1.0, 41)
+        )
+        assert d - radius >= 0.005 - 1e-4, (center, d)
+
+
+def test_job_exports_switch_the_gas_once_per_seam(planned, tmp_path):
+    from weldopt.cli import main
+
+    task, _, folder, _ = planned
+    assert main(["export", str(folder), "--to", "krl,rapid"]) == 0
+    o = task.export
+    for ops in (
+        krl_ops(folder / "export", o.arc_output, o.gas_output),
+        rapid_ops(folder / "export", o.arc_signal, o.gas_signal),
+    ):
+        sw = [op for op in ops if op[0] == "set"]
+        gas = [op[2] for op in sw if op[1] == "gas"]
+        arc = [op[2] for op in sw if op[1] == "arc"]
+        assert gas == [True, False] * 3 and arc == [True, False] * 3, sw
+
+
+def test_branch_applies_to_every_seam_and_names_the_seam_where_unusable(tmp_path):
+    task = load_task(EXAMPLES / "job_shelf.toml")
+    with pytest.raises(WeldoptError) as ei:
+        plan_task(task, branch="back-down-noflip")
+    assert ei.value.seam in {"lower", "upper"}
+    assert repr(ei.value.seam) in str(ei.value)
