@@ -562,3 +562,26 @@ def test_ctrl_c_in_the_terminal_stops_the_study_with_one_line_and_keeps_what_fin
         while time.monotonic() < deadline:
             os.killpg(proc.pid, 0)
             time.sleep(0.1)
+
+
+def test_a_jobs_failing_seam_is_named_in_its_row(tmp_path: Path) -> None:
+    """study.csv's ``seam`` column names the failing seam of a job (it was an index before)."""
+    import tomllib
+
+    import weldopt.study.point as point
+    from weldopt.resources import example_path
+
+    text = (example_path().parent / "job_shelf.toml").read_text()
+    far = text.replace(
+        "points = [[0.8, -0.15, 0.28], [0.8, 0.15, 0.28]]",
+        "points = [[1.8, -0.15, 0.28], [1.8, 0.15, 0.28]]",  # the upper seam: out of reach
+    )
+    assert far != text
+    f = tmp_path / "job.toml"
+    f.write_text(far)
+    row = point.evaluate_point(tomllib.loads(far), f)
+    assert row["status"] == "unreachable", row["reason"]
+    assert row["seam"] == "upper" and "'upper'" in row["reason"]
+    with pytest.raises(WeldoptError) as ei:
+        plan_task(load_task(f))
+    assert ei.value.seam == "upper"
