@@ -349,8 +349,8 @@ def test_a_woven_seam_moves_at_the_path_speed_that_keeps_the_progress(plans):
 def test_air_via_points_are_approximated_and_the_ends_exact(plans, tmp_path):
     """Default [export]: PTP via points C_PTP ($APO.CPTP 1 %), MoveAbsJ zAir (1 mm); the first,
     last, weld start and end exact; zones 0 make every air point an exact stop."""
-    from weldopt.cli.export_cmd import weld_specs
     from weldopt.export import write_export
+    from weldopt.export_run import weld_specs
 
     folder = plans["seam_arc"]
     checked = check_export(folder)

@@ -24,7 +24,8 @@ from weldopt.cli import main
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import InputError, OutputError
 from weldopt.outputs import load_plan_dir
-from weldopt.plan_folder import LOCK, MANIFEST, Provenance, open_plan_folder
+from weldopt.plan_folder import LOCK, open_plan_folder
+from weldopt.plan_manifest import MANIFEST, Provenance
 from weldopt.resources import example_path
 from weldopt.task import load_task
 

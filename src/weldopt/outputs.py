@@ -68,7 +68,7 @@ def has_plan(folder: str | Path) -> bool:
 
     The files themselves are checked by :func:`load_plan_dir`.
     """
-    from weldopt.plan_folder import read_manifest
+    from weldopt.plan_manifest import read_manifest
 
     try:
         m = read_manifest(folder)
@@ -89,7 +89,7 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
             files differ from its manifest; or its task or robot file is gone or was edited.
     """
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_folder import MANIFEST, check_sources, read_manifest, verify_files
+    from weldopt.plan_manifest import MANIFEST, check_sources, read_manifest, verify_files
     from weldopt.task import load_task
 
     folder = Path(folder)
@@ -164,7 +164,7 @@ def load_simulated_motion(folder: str | Path, planned: Any) -> Any:
 
     from weldopt._io import read_csv
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_folder import read_manifest, verify_files
+    from weldopt.plan_manifest import read_manifest, verify_files
 
     path = Path(folder) / SIMULATION_CSV
     manifest = read_manifest(folder)

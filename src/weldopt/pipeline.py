@@ -14,7 +14,8 @@ from weldopt._io import write_csv, write_json
 from weldopt.errors import Infeasible, InputError
 from weldopt.outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, TRAJECTORY_CSV
 from weldopt.plan_files import TRAJECTORY_DEG_CSV
-from weldopt.plan_folder import PlanFolder, Provenance, open_plan_folder
+from weldopt.plan_folder import PlanFolder, open_plan_folder
+from weldopt.plan_manifest import Provenance
 from weldopt.planning.seam_plan import SeamPlan, plan_seam
 from weldopt.task import Task
 

@@ -12,6 +12,7 @@ __all__ = [
     "SIMULATION_PLOTS",
     "TRAJECTORY_DEG_CSV",
     "SIMULATION_DEG_CSV",
+    "EXPORT_DIR",
 ]
 
 PATH_CSV = "path.csv"
@@ -28,3 +29,5 @@ WELD_PLOTS = ("angles.png", "weave.png")
 """Also by ``weldopt plan --plot``: the torch angles along the seam, and the weave (when woven)."""
 SIMULATION_PLOTS = ("simulation_force.png", "simulation_penetration.png", "simulation_tracking.png")
 """The PNGs of ``weldopt simulate --plot`` (as in :data:`weldopt.plots.SIMULATION_PLOTS`)."""
+EXPORT_DIR = "export"
+"""The sub-folder of ``weldopt export``'s files (their names: :data:`weldopt.export.TARGET_FILES`)."""

@@ -1,23 +1,27 @@
 """Plan folders: what weldopt owns in them, one writer at a time, and atomic replacement.
 
-A plan folder holds weldopt's visible files (:mod:`weldopt.outputs`) and three hidden ones:
+A plan folder holds weldopt's visible files (:mod:`weldopt.outputs`), the export's files in
+``DIR/export/`` (``weldopt export``), and hidden ones:
 
-- ``.weldopt-manifest.json`` — the list of the files weldopt wrote there, each with its size
-  and SHA-256, and the task and robot files the plan was made from (path and SHA-256). It is
-  written last, atomically: it defines which files are the plan. A file with one of weldopt's
-  names (:data:`RESERVED`) whose content the manifest does not record is not weldopt's, and
-  weldopt refuses to touch it.
+- ``.weldopt-manifest.json`` — the list of the files weldopt wrote there (the export's too, as
+  ``export/<file>``), each with its size and SHA-256, and the task and robot files the plan was
+  made from (:mod:`weldopt.plan_manifest`). It is written last, atomically: it defines which
+  files are the plan and its export. A file with one of weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`, or an
+  export file a manifest records) whose content the manifest does not record is not weldopt's,
+  and weldopt refuses to touch it; so is anything in ``DIR/export/`` that no manifest records.
 - ``.weldopt-lock`` — an advisory ``flock`` held by the one process writing the folder; the
   kernel releases it when that process ends, even by ``kill -9``.
 - ``.weldopt-task.toml``, ``.weldopt-robot.toml`` — copies of the task and robot files as
   planned (listed in the manifest like every other file).
 
-A new plan or simulation is written into a staging folder ``DIR/.weldopt-tmp-*`` and swapped in
-by :meth:`PlanFolder.commit`: the files it replaces are first moved into the staging folder,
-the new ones renamed into place, then the manifest; the staging folder (with the old files) is
-removed last. A failure before the manifest's rename puts the old files back. A process killed
-during the swap (a few renames) leaves files that do not match the manifest, which readers
-detect (:func:`verify_files`), and a staging folder that the next writer removes.
+A new plan, simulation or export is written into a staging folder ``DIR/.weldopt-tmp-*`` (the
+export's files into its ``export/`` sub-folder) and swapped in by :meth:`PlanFolder.commit`:
+the files it replaces are first moved into the staging folder, the new ones renamed into place,
+then the manifest; the staging folder (with the old files) is removed last. A failure before
+the manifest's rename puts the old files back. A process killed during the swap (a few renames)
+leaves files that do not match the manifest, which readers detect
+(:func:`~weldopt.plan_manifest.verify_files`), and a
+staging folder that the next writer removes.
 
 This module is POSIX-only (``fcntl``).
 """
@@ -25,321 +29,44 @@ This module is POSIX-only (``fcntl``).
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import json
 import os
 import shutil
 import signal
 import tempfile
 import threading
-from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
 
 from weldopt._io import TMP_PREFIX, output_error, write_json
 from weldopt.errors import InputError, OutputError
-from weldopt.plan_files import (
-    PATH_CSV,
-    PLAN_PLOTS,
-    REPORT_JSON,
-    SIMULATION_CSV,
-    SIMULATION_DEG_CSV,
-    SIMULATION_PLOTS,
-    TRAJECTORY_CSV,
-    TRAJECTORY_DEG_CSV,
-    WELD_PLOTS,
+from weldopt.plan_files import EXPORT_DIR, SIMULATION_CSV
+from weldopt.plan_manifest import (
+    MANIFEST,
+    RESERVED,
+    FileEntry,
+    Manifest,
+    Provenance,
+    export_file,
+    file_sha256,
+    is_plan_file,
+    read_manifest,
 )
 
 __all__ = [
     "lock_folder",
     "signals_deferred",
-    "MANIFEST",
     "LOCK",
-    "TASK_COPY",
-    "ROBOT_COPY",
     "TMP_PREFIX",
-    "RESERVED",
-    "FileEntry",
-    "Manifest",
-    "Provenance",
     "PlanFolder",
     "open_plan_folder",
-    "read_manifest",
-    "verify_files",
-    "check_sources",
     "foreign_files",
+    "foreign_error",
+    "export_entries",
+    "REPLACE_ADVICE",
 ]
 
-MANIFEST = ".weldopt-manifest.json"
-"""The manifest: which files in the folder weldopt wrote, and what the plan was made from."""
 LOCK = ".weldopt-lock"
 """The advisory lock file of the folder's one writer."""
-TASK_COPY = ".weldopt-task.toml"
-"""The copy of the task file as planned."""
-ROBOT_COPY = ".weldopt-robot.toml"
-"""The copy of the robot file as planned."""
-MANIFEST_FORMAT = 1
-"""Version of the manifest's layout."""
-
-RESERVED = (
-    PATH_CSV,
-    TRAJECTORY_CSV,
-    REPORT_JSON,
-    *PLAN_PLOTS,
-    *WELD_PLOTS,
-    SIMULATION_CSV,
-    *SIMULATION_PLOTS,
-    TRAJECTORY_DEG_CSV,
-    SIMULATION_DEG_CSV,
-    TASK_COPY,
-    ROBOT_COPY,
-    MANIFEST,
-)
-"""Every name weldopt writes in a plan folder. A file of one of these names that weldopt did not
-write (or that was changed since) makes weldopt refuse the folder, unless ``force``."""
-
-
-@dataclass(frozen=True)
-class FileEntry:
-    """A file of the manifest.
-
-    Attributes:
-        size_bytes: Its size [bytes].
-        sha256: The hex SHA-256 of its content.
-    """
-
-    size_bytes: int
-    sha256: str
-
-    @classmethod
-    def of(cls, path: Path) -> FileEntry:
-        """Size and hash of the file at ``path``."""
-        h = hashlib.sha256()
-        size = 0
-        with open(path, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-                size += len(chunk)
-        return cls(size_bytes=size, sha256=h.hexdigest())
-
-
-@dataclass(frozen=True)
-class Manifest:
-    """The content of ``.weldopt-manifest.json``.
-
-    Attributes:
-        files: File name -> its entry, for every file weldopt wrote in the folder.
-        sources: ``"task"`` and ``"robot"`` -> ``{"file": absolute path, "sha256": ...,
-            "copy": name of the copy in the folder}``, for those known.
-        weldopt_version: The version that wrote it.
-    """
-
-    files: Mapping[str, FileEntry]
-    sources: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
-    weldopt_version: str = ""
-
-    def as_dict(self) -> dict[str, Any]:
-        """The JSON form."""
-        return {
-            "written_by": "weldopt",
-            "manifest_format": MANIFEST_FORMAT,
-            "weldopt_version": self.weldopt_version,
-            "files": {
-                n: {"size_bytes": e.size_bytes, "sha256": e.sha256}
-                for n, e in sorted(self.files.items())
-            },
-            "sources": {k: dict(v) for k, v in self.sources.items()},
-        }
-
-    @classmethod
-    def from_dict(cls, data: Any, where: Path) -> Manifest:
-        """Parse the JSON form.
-
-        Raises:
-            InputError: ``data`` is not a weldopt manifest.
-        """
-        bad = InputError(f"{where}: not a manifest written by weldopt")
-        if not isinstance(data, dict) or data.get("written_by") != "weldopt":
-            raise bad
-        files, sources = data.get("files"), data.get("sources", {})
-        if not isinstance(files, dict) or not isinstance(sources, dict):
-            raise bad
-        try:
-            entries = {
-                str(n): FileEntry(size_bytes=int(e["size_bytes"]), sha256=str(e["sha256"]))
-                for n, e in files.items()
-            }
-            srcs = {str(k): {str(a): str(b) for a, b in v.items()} for k, v in sources.items()}
-        except (TypeError, KeyError, ValueError, AttributeError):
-            raise bad from None
-        if any(n not in RESERVED or n == MANIFEST for n in entries):
-            raise bad
-        return cls(files=entries, sources=srcs, weldopt_version=str(data.get("weldopt_version")))
-
-
-def read_manifest(folder: str | Path) -> Manifest | None:
-    """The folder's manifest, or ``None`` when it has none.
-
-    Raises:
-        InputError: The manifest exists but cannot be read or is not weldopt's.
-    """
-    path = Path(folder) / MANIFEST
-    if not os.path.lexists(path):
-        return None
-    try:
-        data = json.loads(path.read_bytes())
-    except (OSError, ValueError, RecursionError) as exc:
-        raise InputError(f"{path}: cannot read weldopt's manifest: {exc}") from None
-    return Manifest.from_dict(data, path)
-
-
-def verify_files(folder: str | Path, manifest: Manifest) -> None:
-    """Check that every file the manifest lists is in ``folder`` with its recorded content.
-
-    Raises:
-        InputError: Files are missing or changed (naming them): the folder was edited, or a
-            write was interrupted; the plan cannot be trusted.
-    """
-    folder = Path(folder)
-    missing, changed = [], []
-    for name, entry in sorted(manifest.files.items()):
-        p = folder / name
-        if not p.is_file():
-            missing.append(name)
-            continue
-        try:
-            if p.stat().st_size != entry.size_bytes or FileEntry.of(p) != entry:
-                changed.append(name)
-        except OSError:
-            missing.append(name)
-    if missing or changed:
-        what = "; ".join(
-            s
-            for s in (
-                f"missing: {', '.join(missing)}" if missing else "",
-                f"changed since weldopt wrote them: {', '.join(changed)}" if changed else "",
-            )
-            if s
-        )
-        raise InputError(
-            f"{folder}: its files do not match its manifest {MANIFEST} ({what}); the folder was "
-            f"edited, or a write into it was interrupted; re-run 'weldopt plan --out {folder}'"
-        )
-
-
-@dataclass(frozen=True)
-class Provenance:
-    """The task and robot files a plan is made from, as read when planning started.
-
-    Attributes:
-        task_file: The task file (absolute), or ``None`` for a task built in Python.
-        task_bytes: Its content when planning started.
-        robot_file: The robot file (absolute), or ``None`` for a robot built in Python.
-        robot_bytes: Its content when planning started.
-    """
-
-    task_file: Path | None
-    task_bytes: bytes | None
-    robot_file: Path | None
-    robot_bytes: bytes | None
-
-    @classmethod
-    def of(cls, task: Any) -> Provenance:
-        """Read the task's file and its robot's file now (:class:`weldopt.task.Task`)."""
-
-        def snap(p: Any) -> tuple[Path | None, bytes | None]:
-            if not p:
-                return None, None
-            path = Path(p).resolve()
-            try:
-                return path, path.read_bytes()
-            except OSError as exc:
-                raise InputError(f"{path}: cannot read it again to record it: {exc}") from None
-
-        tf, tb = snap(task.path)
-        rf, rb = snap(getattr(task.robot, "source", None))
-        return cls(task_file=tf, task_bytes=tb, robot_file=rf, robot_bytes=rb)
-
-    def changed(self) -> list[Path]:
-        """The files whose content differs now from the recorded one (or that are gone)."""
-        out = []
-        for p, b in ((self.task_file, self.task_bytes), (self.robot_file, self.robot_bytes)):
-            if p is None:
-                continue
-            try:
-                same = p.read_bytes() == b
-            except OSError:
-                same = False
-            if not same:
-                out.append(p)
-        return out
-
-    def copies(self) -> dict[str, bytes]:
-        """Copy name -> content."""
-        out = {}
-        if self.task_bytes is not None:
-            out[TASK_COPY] = self.task_bytes
-        if self.robot_bytes is not None:
-            out[ROBOT_COPY] = self.robot_bytes
-        return out
-
-    def as_sources(self) -> dict[str, dict[str, str]]:
-        """The manifest's ``sources``."""
-        out = {}
-        for key, p, b, copy in (
-            ("task", self.task_file, self.task_bytes, TASK_COPY),
-            ("robot", self.robot_file, self.robot_bytes, ROBOT_COPY),
-        ):
-            if p is not None and b is not None:
-                out[key] = {"file": str(p), "sha256": hashlib.sha256(b).hexdigest(), "copy": copy}
-        return out
-
-
-def _sha256_of(path: Path) -> str | None:
-    try:
-        return FileEntry.of(path).sha256
-    except OSError:
-        return None
-
-
-def check_sources(folder: str | Path, manifest: Manifest, task: Any = None) -> None:
-    """Check that the task (and, given the loaded ``task``, its robot) are those planned.
-
-    Args:
-        folder: The plan folder.
-        manifest: Its manifest.
-        task: The task loaded from the recorded task file, to check that it still names the
-            recorded robot file; ``None`` checks the files' contents only.
-
-    Raises:
-        InputError: A file was edited or removed since planning; the message names it, the
-            copy as planned kept in the folder, and the command to re-plan.
-    """
-    folder = Path(folder)
-    task_src = manifest.sources.get("task")
-    for key in ("task", "robot"):
-        src = manifest.sources.get(key)
-        if src is None:
-            continue
-        recorded = Path(src["file"])
-        if key == "robot" and task is not None:
-            now = getattr(task.robot, "source", None)
-            if now is not None and Path(now).resolve() != recorded:
-                raise InputError(
-                    f"{folder} was planned with the robot {recorded}; its task now names "
-                    f"{Path(now).resolve()}; re-run 'weldopt plan --out {folder}'"
-                )
-        sha = _sha256_of(recorded)
-        if sha == src["sha256"]:
-            continue
-        state = "is gone" if sha is None else "has changed"
-        replan = f"weldopt plan {task_src['file']} --out {folder}" if task_src else "weldopt plan"
-        raise InputError(
-            f"{recorded} {state} since it was planned into {folder}; weldopt will not mix a "
-            f"plan with another {key} than the one it was made from: re-run '{replan}', or "
-            f"restore the {key} file as planned from {folder / src['copy']}"
-        )
 
 
 def _stale_manifests(folder: Path) -> list[Manifest]:
@@ -370,14 +97,21 @@ def _owned(folder: Path) -> tuple[dict[str, set[str]], bool]:
     return owned, valid
 
 
-def foreign_files(folder: str | Path, names: Iterable[str] = RESERVED) -> list[str]:
+def foreign_files(folder: str | Path, names: Iterable[str] | None = None) -> list[str]:
     """Those of ``names`` present in ``folder`` whose content weldopt did not write there.
 
     A folder (or anything not a regular file) of such a name is foreign too, and so is a
     ``.weldopt-manifest.json`` that is not weldopt's.
+
+    Args:
+        folder: The plan folder.
+        names: Names relative to it; ``None``: every name a writer may replace or remove —
+            :data:`~weldopt.plan_manifest.RESERVED`, and the export files a manifest records.
     """
     folder = Path(folder)
     owned, manifest_ok = _owned(folder)
+    if names is None:
+        names = [*RESERVED, *sorted(set(owned) - set(RESERVED))]
     out = []
     for n in names:
         p = folder / n
@@ -387,17 +121,38 @@ def foreign_files(folder: str | Path, names: Iterable[str] = RESERVED) -> list[s
             if not manifest_ok or not p.is_file() or p.is_symlink():
                 out.append(n)
             continue
-        if p.is_symlink() or not p.is_file() or _sha256_of(p) not in owned.get(n, set()):
+        if p.is_symlink() or not p.is_file() or file_sha256(p) not in owned.get(n, set()):
             out.append(n)
     return out
 
 
-def _refuse_foreign(folder: Path, foreign: list[str]) -> OutputError:
+def export_entries(folder: str | Path) -> list[str]:
+    """Everything in ``folder/export/``, as manifest names (``export/<name>``).
+
+    ``["export"]`` when ``folder/export`` is there but is not a folder (a file, a symbolic
+    link): then it is not weldopt's either.
+    """
+    export = Path(folder) / EXPORT_DIR
+    if not os.path.lexists(export):
+        return []
+    if export.is_symlink() or not export.is_dir():
+        return [EXPORT_DIR]
+    try:
+        return sorted(export_file(p.name) for p in export.iterdir())
+    except OSError as exc:
+        raise output_error(export, exc, "cannot list") from None
+
+
+REPLACE_ADVICE = "Move them away, choose another --out, or pass --force to let weldopt replace them"
+"""The advice of :func:`foreign_error` for ``plan`` and ``simulate``."""
+
+
+def foreign_error(folder: Path, foreign: list[str], advice: str = REPLACE_ADVICE) -> OutputError:
+    """The refusal of a folder holding ``foreign`` files (:func:`foreign_files`), naming them."""
     what = [n if (folder / n).is_file() else f"{n} (not a regular file)" for n in foreign]
     return OutputError(
         f"{folder}: holds {', '.join(what)} that weldopt did not write (or that changed "
-        "since); weldopt only replaces its own files, so nothing was changed. Move them away, "
-        "choose another --out, or pass --force to let weldopt replace them",
+        f"since); weldopt only replaces its own files, so nothing was changed. {advice}",
         path=folder,
         files=tuple(foreign),
     )
@@ -483,6 +238,20 @@ class PlanFolder:
             return f"{self.path} still holds the previous plan, unchanged"
         return f"nothing was written to {self.path}"
 
+    def refuse_foreign(self, names: Iterable[str], advice: str = REPLACE_ADVICE) -> None:
+        """Refuse, changing nothing, when any of ``names`` is not weldopt's (:func:`foreign_files`).
+
+        Args:
+            names: Names in the folder (e.g. :func:`export_entries`).
+            advice: The end of the message: what the user can do.
+
+        Raises:
+            OutputError: Naming the folder and the foreign files.
+        """
+        foreign = foreign_files(self.path, names)
+        if foreign:
+            raise foreign_error(self.path, foreign, advice)
+
     def commit(
         self,
         staging: Path,
@@ -493,10 +262,12 @@ class PlanFolder:
         """Make the files in ``staging`` (and the kept ones) the folder's plan, in one step.
 
         Every file weldopt owned in the folder and that is neither staged nor kept is removed
-        in the same step (an old plan's simulation, its PNGs).
+        in the same step (an old plan's simulation, its PNGs, its export); an ``export/`` folder
+        left empty goes too.
 
         Args:
-            staging: A folder from :meth:`stage`, holding the new files under their names.
+            staging: A folder from :meth:`stage`, holding the new files under their names, the
+                export's in its sub-folder ``export/``.
             keep: Names of the current manifest's files that stay, unchanged.
             provenance: The task and robot the files were made from (their copies are added);
                 ``None`` keeps the current manifest's sources.
@@ -505,7 +276,8 @@ class PlanFolder:
             The paths of the staged files in the folder.
 
         Raises:
-            OutputError: The file system refused a rename; the folder is put back as it was.
+            OutputError: ``DIR/export`` is not a folder, or the file system refused a rename;
+                the folder is put back as it was.
         """
         keep = list(keep)
         old = self.manifest
@@ -518,13 +290,9 @@ class PlanFolder:
             if provenance is not None:
                 for n, content in provenance.copies().items():
                     (staging / n).write_bytes(content)
-            staged = sorted(
-                p.name
-                for p in staging.iterdir()
-                if p.is_file() and not p.name.startswith(TMP_PREFIX) and p.name != MANIFEST
-            )
+            staged = _staged_names(staging)
             for n in staged:
-                if n not in RESERVED:
+                if not is_plan_file(n):
                     raise ValueError(f"{n!r} is not a plan folder file")
                 files[n] = FileEntry.of(staging / n)
         except OSError as exc:
@@ -539,12 +307,29 @@ class PlanFolder:
         manifest = Manifest(files=files, sources=sources, weldopt_version=__version__)
         write_json(staging / MANIFEST, manifest.as_dict())
         remove = sorted(self._owned - set(files))
+        subdirs = sorted({n.rpartition("/")[0] for n in [*staged, *remove] if "/" in n})
+        for d in subdirs:
+            p = self.path / d
+            if os.path.lexists(p) and (p.is_symlink() or not p.is_dir()):
+                raise OutputError(
+                    f"{p}: is not a folder (weldopt writes its {d} files there); move it away",
+                    path=self.path,
+                    files=(d,),
+                )
         backup = staging / f"{TMP_PREFIX}old"
+        made: list[Path] = []
         moved: list[str] = []
         placed: list[str] = []
         with signals_deferred():
             try:
                 backup.mkdir()
+                for d in subdirs:
+                    (backup / d).mkdir(parents=True)
+                    if not os.path.lexists(self.path / d) and any(
+                        n.startswith(f"{d}/") for n in staged
+                    ):
+                        (self.path / d).mkdir()
+                        made.append(self.path / d)
                 for n in sorted(set(staged) | set(remove)):
                     if os.path.lexists(self.path / n):
                         os.replace(self.path / n, backup / n)
@@ -563,9 +348,18 @@ class PlanFolder:
                 for n in moved:
                     with contextlib.suppress(OSError):
                         os.replace(backup / n, self.path / n)
+                for p in reversed(made):
+                    with contextlib.suppress(OSError):
+                        p.rmdir()
                 raise output_error(self.path / (placed[-1] if placed else MANIFEST), exc) from None
+            for d in subdirs:
+                _fsync_dir(self.path / d)
             _fsync_dir(self.path)
         _remove(staging)
+        for d in subdirs:  # an export folder whose files all went
+            if not any(n.startswith(f"{d}/") for n in files):
+                with contextlib.suppress(OSError):
+                    (self.path / d).rmdir()  # only when empty
         return tuple(self.path / n for n in staged)
 
     def _close(self) -> None:
@@ -578,6 +372,19 @@ class PlanFolder:
             for d in reversed(self._created):
                 with contextlib.suppress(OSError):
                     d.rmdir()  # only when empty
+
+
+def _staged_names(staging: Path) -> list[str]:
+    """The files in a staging folder, as manifest names (the export's as ``export/<name>``)."""
+    names = [
+        p.name
+        for p in staging.iterdir()
+        if p.is_file() and not p.name.startswith(TMP_PREFIX) and p.name != MANIFEST
+    ]
+    export = staging / EXPORT_DIR
+    if export.is_dir() and not export.is_symlink():
+        names += [export_file(p.name) for p in export.iterdir() if p.is_file()]
+    return sorted(names)
 
 
 def _check_target(path: Path) -> list[Path]:
@@ -651,7 +458,8 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
 
     Args:
         path: The folder. It may hold other files than weldopt's: they are left alone.
-        force: Replace files with weldopt's names (:data:`RESERVED`) that weldopt did not write.
+        force: Replace files with weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`, the export files a manifest
+            records) that weldopt did not write.
 
     Yields:
         The opened folder.
@@ -669,7 +477,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
     if not to_create and not force:
         foreign = foreign_files(folder)
         if foreign:
-            raise _refuse_foreign(folder, foreign)
+            raise foreign_error(folder, foreign)
     created: list[Path] = []
     try:
         for d in to_create:
@@ -688,7 +496,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
         if not force:
             foreign = foreign_files(folder)  # again, now that no other weldopt writes
             if foreign:
-                raise _refuse_foreign(folder, foreign)
+                raise foreign_error(folder, foreign)
         _clean_debris(folder)
         handle = PlanFolder(folder, created, owned)
         yield handle

@@ -48,7 +48,8 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
         "--export",
         type=targets_argument,
         metavar="TARGETS",
-        help="after planning, export into DIR/export/ as 'weldopt export' does (e.g. all)",
+        help="after planning, export into DIR/export/ as 'weldopt export' does (e.g. all), "
+        "under the same lock",
     )
     add_export_arguments(p, default=None)
     p.add_argument("--view", action="store_true", help="play the result in Meshcat at the end")
@@ -146,6 +147,10 @@ def run(args: argparse.Namespace) -> int:
                     on_stage=lambda m: status.update(f"planning: {m}..."),
                     deg=args.deg,
                 )
+            if args.export:  # under the same lock, committed right after the plan
+                from weldopt.export_run import export_into
+
+                exported = export_into(folder, args.export, args.tolerance)
     except (WeldoptError, KeyboardInterrupt):
         if folder is not None:  # opened: say what the folder holds now
             print(f"weldopt plan: failed; {folder.after_failure()}", file=sys.stderr)
@@ -232,9 +237,9 @@ def run(args: argparse.Namespace) -> int:
         out.print(f"  wrote {f}")
     status = 0
     if args.export:
-        from weldopt.cli.export_cmd import export_plan_folder, report_export
+        from weldopt.cli.export_cmd import report_export
 
-        status = report_export(out, *export_plan_folder(args.out, args.export, args.tolerance))
+        status = report_export(out, exported)
     if args.view:
         from weldopt.viewer.viewer import serve_and_play
 

@@ -123,7 +123,7 @@ def _check_html_target(html: str) -> None:
     from pathlib import Path
 
     from weldopt.errors import OutputError
-    from weldopt.plan_folder import MANIFEST, RESERVED
+    from weldopt.plan_manifest import MANIFEST, RESERVED
 
     path = Path(html)
     if html == "" or path.is_dir():

@@ -1,0 +1,160 @@
+"""Export a plan folder: ``DIR/export/``, written through the plan folder's one protocol.
+
+:func:`export_plan_folder` (``weldopt export DIR``) and :func:`export_into` (``weldopt plan
+--export``, in the folder the plan was just committed to) read the plan back
+(:func:`~weldopt.outputs.load_plan_dir`: every file its manifest lists verified), write the
+targets' files (:func:`~weldopt.export.write.write_export`) into the plan folder's staging
+folder ``DIR/.weldopt-tmp-*/export/`` and commit them with
+:meth:`~weldopt.plan_folder.PlanFolder.commit`, under the folder's lock: the export's files are
+listed in the plan folder's manifest as ``export/<file>``, like the plan's own.
+
+``--to X`` replaces only target X's files (:data:`~weldopt.export.write.TARGET_FILES`): the other
+targets' files stay, listed as before. Anything in ``DIR/export/`` that no manifest records (a
+user's note, an edited ``weld.src``) is foreign: the export is refused, naming it, and nothing
+changes. A new plan into ``DIR`` removes the export in its commit (it was made from the old
+trajectory).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from weldopt._io import output_error
+from weldopt.errors import InputError
+from weldopt.export.program import WeldSpec
+from weldopt.export.write import TARGET_FILES, ExportResult, write_export
+from weldopt.outputs import has_plan, load_plan_dir
+from weldopt.plan_files import EXPORT_DIR
+from weldopt.plan_folder import (
+    PlanFolder,
+    export_entries,
+    foreign_error,
+    foreign_files,
+    open_plan_folder,
+)
+from weldopt.plan_manifest import export_file
+
+__all__ = ["ExportRun", "EXPORT_ADVICE", "weld_specs", "export_into", "export_plan_folder"]
+
+EXPORT_ADVICE = "Move them away, then export again"
+"""What the refusal of a foreign file in ``DIR/export/`` advises (``export`` has no ``--force``)."""
+
+
+@dataclass(frozen=True)
+class ExportRun:
+    """What an export wrote.
+
+    Attributes:
+        files: The files written, in the folder (``DIR/export/...``), in the order written.
+        result: The export's figures and the targets that failed.
+    """
+
+    files: tuple[Path, ...]
+    result: ExportResult
+
+    @property
+    def failed(self) -> dict[str, str]:
+        """Target -> why it was not written."""
+        return self.result.failed
+
+
+def weld_specs(task: Any, report: dict[str, Any]) -> tuple[WeldSpec, ...]:
+    """The plan's seams for the programs: speeds as planned (``report.json``), geometry and weave.
+
+    A job's seams by name (their travel speeds from the report's ``job.seams``); a single seam
+    with the report's ``speed_m_s``, its centreline and weave (the progress of a woven seam).
+
+    Args:
+        task: The plan's :class:`~weldopt.task.Task`.
+        report: Its ``report.json``.
+    """
+    if task.job is None:
+        speed = float(report.get("speed_m_s", task.speed))
+        return (WeldSpec("", speed, task.seam, task.weave),)
+    planned = {
+        s.get("name"): s.get("speed_m_s")
+        for s in (report.get("job") or {}).get("seams", [])
+        if isinstance(s, dict)
+    }
+    return tuple(
+        WeldSpec(js.name, float(planned.get(js.name) or js.speed), js.seam, None)
+        for js in task.job.seams
+    )
+
+
+def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) -> ExportRun:
+    """Export the plan of an opened (locked) plan folder into its ``export/``, in one commit.
+
+    Args:
+        folder: From :func:`~weldopt.plan_folder.open_plan_folder`, holding a plan.
+        targets: Among :data:`~weldopt.export.write.TARGETS`; only their files are replaced.
+        tolerance: Position tolerance of the controller's interpolation [m].
+
+    Returns:
+        The files written and the export's result.
+
+    Raises:
+        InputError: The folder holds no plan, or the plan cannot be exported.
+        OutputError: Foreign files in ``DIR/export/`` (naming them), a file-system error; the
+            folder is then unchanged.
+    """
+    folder.refuse_foreign(export_entries(folder.path), EXPORT_ADVICE)
+    plan = load_plan_dir(folder.path)
+    manifest = folder.manifest
+    if manifest is None:  # load_plan_dir read one: only when it was replaced meanwhile
+        raise InputError(f"{folder.path}: holds no plan; run 'weldopt plan --out {folder.path}'")
+    task = plan.task
+    staging = folder.stage() / EXPORT_DIR
+    try:
+        staging.mkdir()
+    except OSError as exc:
+        raise output_error(staging, exc) from None
+    result = write_export(
+        staging,
+        targets,
+        task.robot,
+        plan.trajectory,
+        branch=str(plan.report.get("branch", "")),
+        welds=weld_specs(task, plan.report),
+        tolerance=tolerance,
+        options=task.export,
+        T_world_base=None if task.job is None else task.job.cell.T_world_base,
+    )
+    replaced = {export_file(n) for t in targets for n in TARGET_FILES[t]}
+    written = [export_file(p.name) for p in result.files]
+    stray = sorted(set(written) - replaced)
+    if stray:  # a writer and TARGET_FILES disagree: a bug, never committed
+        raise RuntimeError(f"export wrote {stray}, not among its targets' files {sorted(replaced)}")
+    folder.commit(staging.parent, keep=[n for n in manifest.files if n not in replaced])
+    return ExportRun(files=tuple(folder.path / n for n in written), result=result)
+
+
+def export_plan_folder(folder: str | Path, targets: tuple[str, ...], tolerance: float) -> ExportRun:
+    """Export the plan in ``folder`` into ``folder/export/``: locked, in one commit.
+
+    Args:
+        folder: A plan folder written by ``weldopt plan``.
+        targets: Among :data:`~weldopt.export.write.TARGETS`; only their files are replaced.
+        tolerance: Position tolerance of the controller's interpolation [m].
+
+    Returns:
+        The files written and the export's result.
+
+    Raises:
+        InputError: ``folder`` is not a plan, or the plan cannot be exported.
+        OutputError: Foreign files in ``folder`` or ``folder/export/`` (naming them, nothing
+            changed), another writer, a file-system error.
+    """
+    folder = Path(folder)
+    if not folder.is_dir() or not has_plan(folder):
+        load_plan_dir(folder)  # raises the reader's message
+        raise InputError(f"{folder}: not a plan folder; run 'weldopt plan --out {folder}' first")
+    foreign = list(
+        dict.fromkeys(foreign_files(folder) + foreign_files(folder, export_entries(folder)))
+    )
+    if foreign:  # refused before the lock is taken, with the export's advice
+        raise foreign_error(folder, foreign, EXPORT_ADVICE)
+    with open_plan_folder(folder) as pf:
+        return export_into(pf, targets, tolerance)
