@@ -470,14 +470,19 @@ def test_bad_input_writes_nothing(plans, tmp_path, capsys):
     assert not list(folder.glob(".weldopt-tmp-*"))
 
 
-def test_reexport_replaces_only_weldopt_files(plans, tmp_path):
+def test_reexport_replaces_only_the_chosen_targets_files(plans, tmp_path):
     src = plans["seam_line"]
     folder = tmp_path / "copy"
-    shutil.copytree(src, folder)
-    # a folder copy is a plan folder with its own manifest; re-export only krl
-    assert main(["export", str(folder), "--to", "krl"]) == 0
-    names = sorted(p.name for p in (folder / "export").iterdir())
-    assert names == [".weldopt-export.json", "weld.dat", "weld.src"]
-    assert main(["export", str(folder), "--to", "urdf"]) == 0
-    names = sorted(p.name for p in (folder / "export").iterdir())
-    assert names == [".weldopt-export.json", "robot.urdf", "robot.urdf.toml"]
+    shutil.copytree(src, folder)  # a folder copy is a plan folder with its own manifest
+    every = {p.name: p.read_bytes() for p in (folder / "export").iterdir()}
+    assert sorted(every) == sorted(
+        ["trajectory.yaml", "poses.csv", "weld.src", "weld.dat", "weld.mod", "robot.urdf"]
+        + ["robot.urdf.toml"]
+    )
+    for target, names in (("krl", {"weld.src", "weld.dat"}), ("urdf", {"robot.urdf"})):
+        assert main(["export", str(folder), "--to", target, "--tolerance", "0.001"]) == 0
+        now = {p.name: p.read_bytes() for p in (folder / "export").iterdir()}
+        assert sorted(now) == sorted(every)  # every target's files still there
+        others = set(every) - names - {"robot.urdf.toml"}
+        assert {n: now[n] for n in others} == {n: every[n] for n in others}
+        every = now
