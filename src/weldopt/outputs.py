@@ -9,7 +9,9 @@ succeeds (:mod:`weldopt.plan_folder`: manifest, lock, staging):
   ``task_file`` (absolute path of the task), which ``view`` and ``simulate`` reload;
 - hidden: ``.weldopt-manifest.json`` (the files weldopt wrote, with their SHA-256, and the
   task and robot files planned from), ``.weldopt-task.toml`` and ``.weldopt-robot.toml``
-  (copies of those files as planned) and ``.weldopt-lock``.
+  (copies of those files as planned) and ``.weldopt-lock``;
+- ``DIR/export/`` — ``weldopt export``'s files (:mod:`weldopt.export_run`), listed in the same
+  manifest as ``export/<file>``.
 
 Readers trust only what the manifest records: a file that differs from it, or a task or robot
 file edited since planning, is refused with a message that says which and what to do.

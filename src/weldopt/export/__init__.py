@@ -1,7 +1,8 @@
 """Take a plan to the robot: ROS 2 trajectory, Cartesian poses, KUKA KRL, ABB RAPID, URDF.
 
-:func:`write_export` writes a plan's files into a folder; ``weldopt export DIR`` (the CLI)
-reads the plan folder and replaces ``DIR/export/`` in one step. See ``docs/export.md``.
+:func:`write_export` writes a plan's files into a folder; :mod:`weldopt.export_run` (``weldopt
+export DIR``) reads the plan folder and commits them into ``DIR/export/`` through the plan
+folder's manifest, replacing only the chosen targets' files. See ``docs/export.md``.
 """
 
 from weldopt.export.options import ExportOptions
