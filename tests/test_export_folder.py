@@ -249,3 +249,12 @@ def test_plan_with_export_commits_both_under_one_lock(tmp_path):
         assert files[f"export/{n}"]["sha256"] == hashlib.sha256(data).hexdigest()
     _check_programs_follow_the_plan(out, krl_ops(out / "export", 1, 2))
     assert not debris(out)
+
+
+def test_view_html_into_the_export_folder_is_refused(folder, capsys):
+    assert _export(folder, "--to", "krl") == 0
+    before = snapshot(folder)
+    for name in ("weld.src", "view.html"):
+        assert main(["view", str(folder), "--html", str(folder / "export" / name)]) == 1
+        assert "export folder" in capsys.readouterr().err
+    assert snapshot(folder) == before

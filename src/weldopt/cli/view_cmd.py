@@ -123,11 +123,18 @@ def _check_html_target(html: str) -> None:
     from pathlib import Path
 
     from weldopt.errors import OutputError
+    from weldopt.plan_files import EXPORT_DIR
     from weldopt.plan_manifest import MANIFEST, RESERVED
 
     path = Path(html)
     if html == "" or path.is_dir():
         raise OutputError(f"--html {html!r}: is a folder; give a file name", path=path)
+    if path.parent.name == EXPORT_DIR and (path.parent.parent / MANIFEST).exists():
+        raise OutputError(
+            f"--html {path}: is in the plan's export folder {path.parent}, which holds only "
+            "weldopt export's files; give another name",
+            path=path,
+        )
     if path.name in RESERVED and (path.parent / MANIFEST).exists():
         raise OutputError(
             f"--html {path}: is one of the plan's own files in {path.parent}; give another name",
