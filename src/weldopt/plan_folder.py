@@ -6,9 +6,11 @@ A plan folder holds weldopt's visible files (:mod:`weldopt.outputs`), the export
 - ``.weldopt-manifest.json`` — the list of the files weldopt wrote there (the export's too, as
   ``export/<file>``), each with its size and SHA-256, and the task and robot files the plan was
   made from (:mod:`weldopt.plan_manifest`). It is written last, atomically: it defines which
-  files are the plan and its export. A file with one of weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`, or an
-  export file a manifest records) whose content the manifest does not record is not weldopt's,
-  and weldopt refuses to touch it; so is anything in ``DIR/export/`` that no manifest records.
+  files are the plan and its export. A file with one of weldopt's names
+  (:data:`~weldopt.plan_manifest.RESERVED`, or an export file a manifest records) whose content
+  the manifest does not record is not weldopt's, and weldopt refuses to touch it; to
+  ``weldopt export``, so is anything in ``DIR/export/`` that no manifest records
+  (:func:`export_entries`).
 - ``.weldopt-lock`` — an advisory ``flock`` held by the one process writing the folder; the
   kernel releases it when that process ends, even by ``kill -9``.
 - ``.weldopt-task.toml``, ``.weldopt-robot.toml`` — copies of the task and robot files as
@@ -20,8 +22,7 @@ the files it replaces are first moved into the staging folder, the new ones rena
 then the manifest; the staging folder (with the old files) is removed last. A failure before
 the manifest's rename puts the old files back. A process killed during the swap (a few renames)
 leaves files that do not match the manifest, which readers detect
-(:func:`~weldopt.plan_manifest.verify_files`), and a
-staging folder that the next writer removes.
+(:func:`~weldopt.plan_manifest.verify_files`), and a staging folder that the next writer removes.
 
 This module is POSIX-only (``fcntl``).
 """
@@ -458,8 +459,8 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
 
     Args:
         path: The folder. It may hold other files than weldopt's: they are left alone.
-        force: Replace files with weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`, the export files a manifest
-            records) that weldopt did not write.
+        force: Replace files with weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`,
+            the export files a manifest records) that weldopt did not write.
 
     Yields:
         The opened folder.
