@@ -9,7 +9,9 @@ succeeds (:mod:`weldopt.plan_folder`: manifest, lock, staging):
   ``task_file`` (absolute path of the task), which ``view`` and ``simulate`` reload;
 - hidden: ``.weldopt-manifest.json`` (the files weldopt wrote, with their SHA-256, and the
   task and robot files planned from), ``.weldopt-task.toml`` and ``.weldopt-robot.toml``
-  (copies of those files as planned) and ``.weldopt-lock``.
+  (copies of those files as planned) and ``.weldopt-lock``;
+- ``DIR/export/`` — ``weldopt export``'s files (:mod:`weldopt.export_run`), listed in the same
+  manifest as ``export/<file>``.
 
 Readers trust only what the manifest records: a file that differs from it, or a task or robot
 file edited since planning, is refused with a message that says which and what to do.
@@ -68,7 +70,7 @@ def has_plan(folder: str | Path) -> bool:
 
     The files themselves are checked by :func:`load_plan_dir`.
     """
-    from weldopt.plan_folder import read_manifest
+    from weldopt.plan_manifest import read_manifest
 
     try:
         m = read_manifest(folder)
@@ -89,7 +91,7 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
             files differ from its manifest; or its task or robot file is gone or was edited.
     """
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_folder import MANIFEST, check_sources, read_manifest, verify_files
+    from weldopt.plan_manifest import MANIFEST, check_sources, read_manifest, verify_files
     from weldopt.taskfile import load_task
 
     folder = Path(folder)
@@ -164,7 +166,7 @@ def load_simulated_motion(folder: str | Path, planned: Any) -> Any:
 
     from weldopt._io import read_csv
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_folder import read_manifest, verify_files
+    from weldopt.plan_manifest import read_manifest, verify_files
 
     path = Path(folder) / SIMULATION_CSV
     manifest = read_manifest(folder)
