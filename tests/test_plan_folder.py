@@ -316,17 +316,17 @@ def test_a_task_or_robot_edited_after_planning_is_refused(tmp_path, edited, caps
 
 
 def test_a_task_edited_while_it_is_planned_fails_the_plan(tmp_path, monkeypatch, capsys):
-    import weldopt.pipeline as pipeline
+    import weldopt.planning.seam_plan as seam_plan
 
     task, _ = _task_and_robot(tmp_path)
-    real = pipeline.plan_seam
+    real = seam_plan.plan_seam
 
     def plan_and_edit(*args, **kwargs):
         result = real(*args, **kwargs)
         task.write_text(task.read_text().replace("speed = 0.01 ", "speed = 0.02 "))
         return result
 
-    monkeypatch.setattr(pipeline, "plan_seam", plan_and_edit)
+    monkeypatch.setattr(seam_plan, "plan_seam", plan_and_edit)
     out = tmp_path / "out"
     assert main(["plan", str(task), "--out", str(out)]) == 1
     assert "changed while it was being planned" in capsys.readouterr().err
