@@ -16,7 +16,7 @@ def test_prints_rows_limits_home_and_tool(capsys):
     assert "velocity [deg/s]" in out and "-170" in out and "171.887" in out  # 3 rad/s
     home = " ".join(f"{v + 0.0:.4g}" for v in np.degrees(robot.home))
     assert f"home [deg]: {home}" in out
-    assert "reach" in out and "tool T_6_tcp" in out
+    assert "reach" in out and "tool T_flange_tcp" in out
 
 
 def test_writes_a_urdf_into_a_new_folder(tmp_path, capsys):

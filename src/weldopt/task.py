@@ -199,7 +199,7 @@ def task_from_data(
         first = job.seams[0]
         seam, R, speed, step = first.seam, first.orientation, first.speed, first.step
         if tool is not None:
-            robot = robot.with_tool(read_tool(tool))
+            robot = robot.with_tool(read_tool(tool, base=robot.T_flange_tcp))
         polyline, torch, weave = seam.waypoints, None, None
     else:
         seam_t = top.sub("seam")
@@ -220,7 +220,7 @@ def task_from_data(
         seam_t.finish()
         tool = top.sub("tool", default=None)
         if tool is not None:
-            robot = robot.with_tool(read_tool(tool))
+            robot = robot.with_tool(read_tool(tool, base=robot.T_flange_tcp))
         wp_t = top.sub("workpiece", default=None)
         if torch is not None and (wp_t is None or not wp_t.has("normal")):
             raise seam_t.fail(

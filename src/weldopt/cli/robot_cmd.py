@@ -109,11 +109,11 @@ def run(args: argparse.Namespace) -> int:
     out.print(f"reach (sum of |d| + |r| after joint 1, an upper bound): {reach:.4g} m")
     home = " ".join(f"{v + 0.0:.4g}" for v in np.degrees(robot.home))
     out.print(escape(f"home [deg]: {home}"))
-    T = robot.T_6_tcp
+    T = robot.T_flange_tcp
     out.print(
         escape(
-            f"tool T_6_tcp: translation {np.round(T[:3, 3], 6).tolist()} m, "
-            f"rotation rows {np.round(T[:3, :3], 6).tolist()}"
+            f"tool T_flange_tcp (relative to the controller's flange): translation "
+            f"{np.round(T[:3, 3], 6).tolist()} m, rotation rows {np.round(T[:3, :3], 6).tolist()}"
         )
     )
     given = sorted({sh.joint for sh in robot.link_shapes})

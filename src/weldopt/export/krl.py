@@ -55,7 +55,7 @@ def krl_texts(
     src += [f"; {c}" for c in comments]
     src += [
         "; $ROBROOT must be the identity {X 0,Y 0,Z 0,A 0,B 0,C 0}: targets are in the world frame",
-        f"TOOL_DATA[{options.tool_number}] = {frame_text(np.asarray(robot.T_6_tcp))}",  # type: ignore[attr-defined]
+        f"TOOL_DATA[{options.tool_number}] = {frame_text(np.asarray(robot.T_flange_tcp))}",  # type: ignore[attr-defined]
         f"$TOOL = TOOL_DATA[{options.tool_number}]",
         f"BASE_DATA[{options.base_number}] = {frame_text(np.linalg.inv(T_wb))}",
         f"$BASE = BASE_DATA[{options.base_number}]",

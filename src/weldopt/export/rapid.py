@@ -105,7 +105,7 @@ def rapid_text(
                 body.append(f"MoveC {via}, {target(pc.end)}, {speed(step.speed)}, {z}, {tw};")
             else:
                 body.append(f"MoveL {target(pc.end)}, {speed(step.speed)}, {z}, {tw};")
-    tool = pose_text(np.asarray(robot.T_6_tcp))  # type: ignore[attr-defined]
+    tool = pose_text(np.asarray(robot.T_flange_tcp))  # type: ignore[attr-defined]
     head = [f"MODULE {options.module_name}"]
     head += [f"  ! {c}" for c in comments]
     head += [

@@ -1,7 +1,12 @@
 """The robot: modified-DH rows, limits, inertias and tool, with a Pinocchio model built from them.
 
-Frames: ``T_0_6`` is the pose of the flange (frame 6 of the DH table) in the base frame 0;
-``T_0_tcp = T_0_6 @ T_6_tcp`` is the torch tip (TCP). Jacobians put the linear rows first.
+Frames: ``T_0_6`` is the pose of frame 6 of the DH table in the base frame 0 (the frame the
+closed-form IK solves for, ``"flange"`` in :meth:`Robot.fk`); ``T_0_tcp = T_0_6 @ T_6_tcp`` is
+the torch tip (TCP). A tool given by the user is ``T_flange_tcp``, relative to the robot's
+flange as its controller defines it; ``T_6_tcp = T_6_flange @ T_flange_tcp``, with
+``T_6_flange`` the identity for a robot file (its frame 6 is that flange) and the fitted offset
+for a URDF (:mod:`weldopt.kinematics.urdf`). Exports write ``T_flange_tcp``; frame 6 of a
+fitted URDF never appears in an input or an export. Jacobians put the linear rows first.
 
 :class:`Robot`'s ``ik``, ``ik_batch``, ``ik_nearest`` and ``ik_iterative`` are typed delegates to
 :mod:`weldopt.kinematics.ik_closed_form` and :mod:`weldopt.kinematics.ik_iterative`. The
@@ -42,7 +47,8 @@ __all__ = [
 ]
 
 FRAMES = ("flange", "tcp")
-"""Frame names accepted by :meth:`Robot.fk` and the Jacobians (``"6"`` is an alias of flange)."""
+"""Frame names accepted by :meth:`Robot.fk` and the Jacobians: ``"flange"`` is MDH frame 6
+(``"6"`` is an alias; the controller's flange is ``T_0_6 @ T_6_flange``), ``"tcp"`` the TCP."""
 
 DEFAULT_LIMITS = {
     "velocity": 2.0,
@@ -164,6 +170,20 @@ class LinkInertia:
         object.__setattr__(self, "inertia", inertia)
 
 
+def _pose(T: Any, source: str | Path | None, field: str, name: str) -> np.ndarray:
+    """A rigid transform ``(4, 4)`` checked (the identity for ``None``), a new array."""
+    A = np.eye(4) if T is None else np.array(T, dtype=float)
+    if A.shape != (4, 4) or not np.all(np.isfinite(A)):
+        raise RobotFileError(source, field, f"{name} must be a finite (4, 4) array")
+    try:
+        check_rotation(A[:3, :3], f"{name} rotation")
+    except InputError as exc:
+        raise RobotFileError(source, f"{field}.rotation", str(exc)) from None
+    if np.abs(A[3] - [0, 0, 0, 1]).max() > 1e-12:
+        raise RobotFileError(source, field, f"last row of {name} must be [0, 0, 0, 1]")
+    return A
+
+
 def _default_links(rows: Sequence[MDHRow]) -> tuple[LinkInertia, ...]:
     """Placeholder inertias (1 kg at the joint origin) for robots built without them."""
     return tuple(LinkInertia(1.0) for _ in rows)
@@ -182,14 +202,20 @@ class Robot:
         rows: The MDH rows, one per joint.
         limits: Joint limits.
         links: Inertial parameters of each link.
-        T_6_tcp: Pose of the TCP in the flange frame, ``(4, 4)``.
+        T_flange_tcp: The tool: pose of the TCP in the robot's flange frame as its controller
+            defines it, ``(4, 4)`` [m] (what the exports write: KRL ``TOOL_DATA``, RAPID
+            ``tooldata``, the URDF's ``tcp`` link).
+        T_6_flange: Pose of that flange in MDH frame 6, ``(4, 4)`` [m]: the identity for a
+            robot file, the fitted offset for a URDF.
+        T_6_tcp: ``T_6_flange @ T_flange_tcp``, ``(4, 4)`` [m]: the TCP in frame 6, what the
+            kinematics and the planner use.
         home: Home configuration ``(n,)`` [rad].
         gravity: Gravity in frame 0 ``(3,)`` [m/s^2].
         joint_names: One name per joint.
         source: The robot file, or ``None``.
         link_shapes: Collision shapes the robot file or URDF gives, by joint
             (:class:`~weldopt.kinematics.link_shapes.LinkShape`); empty: generated from the rows.
-        model: The Pinocchio model (frames ``"flange"`` and ``"tcp"``).
+        model: The Pinocchio model (frames ``"flange"``, MDH frame 6, and ``"tcp"``).
     """
 
     def __init__(
@@ -199,6 +225,8 @@ class Robot:
         name: str = "robot",
         limits: JointLimits | None = None,
         links: Sequence[LinkInertia] | None = None,
+        T_flange_tcp: np.ndarray | None = None,
+        T_6_flange: np.ndarray | None = None,
         T_6_tcp: np.ndarray | None = None,
         home: Sequence[float] | np.ndarray | None = None,
         gravity: Sequence[float] | np.ndarray = (0.0, 0.0, -9.81),
@@ -223,15 +251,18 @@ class Robot:
         self.links = tuple(links) if links is not None else _default_links(self.rows)
         if len(self.links) != n:
             raise RobotFileError(source, "links", f"expected {n} links, got {len(self.links)}")
-        T = np.eye(4) if T_6_tcp is None else np.array(T_6_tcp, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-            raise RobotFileError(source, "tool", "T_6_tcp must be a finite (4, 4) array")
-        try:
-            check_rotation(T[:3, :3], "tool rotation")
-        except InputError as exc:
-            raise RobotFileError(source, "tool.rotation", str(exc)) from None
-        if np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-12:
-            raise RobotFileError(source, "tool", "last row of T_6_tcp must be [0, 0, 0, 1]")
+        T_6_f = _pose(T_6_flange, source, "flange", "T_6_flange")
+        if T_6_tcp is not None:
+            if T_flange_tcp is not None:
+                raise RobotFileError(source, "tool", "give T_flange_tcp or T_6_tcp, not both")
+            T_f_tcp = np.linalg.inv(T_6_f) @ _pose(T_6_tcp, source, "tool", "T_6_tcp")
+            T_f_tcp[3] = [0.0, 0.0, 0.0, 1.0]
+        else:
+            T_f_tcp = _pose(T_flange_tcp, source, "tool", "T_flange_tcp")
+        self.T_6_flange = readonly(T_6_f)
+        self.T_flange_tcp = readonly(T_f_tcp)
+        T = T_6_f @ T_f_tcp
+        T[3] = [0.0, 0.0, 0.0, 1.0]
         self.T_6_tcp = readonly(T)
         if home is None:
             home_arr = np.clip(np.zeros(n), self.limits.position_lower, self.limits.position_upper)
@@ -274,9 +305,11 @@ class Robot:
             rows: Six :class:`MDHRow` or ``(alpha, d, theta_offset, r)`` tuples [rad, m, rad, m],
                 in the order the transform applies them.
             **options: ``name``, ``limits`` (:class:`JointLimits`; default
-                :meth:`JointLimits.default`), ``links`` (six :class:`LinkInertia`), ``T_6_tcp``
-                ``(4, 4)``, ``home`` ``(6,)``, ``gravity`` ``(3,)``, ``joint_names``,
-                ``link_shapes``.
+                :meth:`JointLimits.default`), ``links`` (six :class:`LinkInertia`),
+                ``T_flange_tcp`` ``(4, 4)`` (the tool, relative to the controller's flange),
+                ``T_6_flange`` ``(4, 4)`` (that flange in frame 6; default identity), or instead
+                of ``T_flange_tcp`` ``T_6_tcp`` ``(4, 4)`` (the TCP in frame 6), ``home``
+                ``(6,)``, ``gravity`` ``(3,)``, ``joint_names``, ``link_shapes``.
 
         Returns:
             The robot.
@@ -286,14 +319,27 @@ class Robot:
         """
         return cls(rows, **options)
 
-    def with_tool(self, T_6_tcp: np.ndarray) -> Robot:
-        """A copy of this robot with another TCP, ``T_6_tcp`` ``(4, 4)``."""
+    def with_tool(self, T_flange_tcp: np.ndarray) -> Robot:
+        """A copy of this robot with another tool.
+
+        Args:
+            T_flange_tcp: ``(4, 4)`` the TCP relative to the robot's flange as its controller
+                defines it (frame 6 of a robot file, the companion's ``flange`` link of a
+                URDF), as a ``[tool]`` table gives it. ``T_6_flange`` is kept. For a task's
+                ``[tool]`` merged with this robot's tool, pass
+                ``read_tool(table, base=robot.T_flange_tcp)``
+                (:func:`weldopt.kinematics.tool.read_tool`).
+
+        Returns:
+            The new robot, ``T_6_tcp = T_6_flange @ T_flange_tcp``.
+        """
         return Robot(
             self.rows,
             name=self.name,
             limits=self.limits,
             links=self.links,
-            T_6_tcp=T_6_tcp,
+            T_flange_tcp=T_flange_tcp,
+            T_6_flange=self.T_6_flange,
             home=self.home,
             gravity=self.gravity,
             joint_names=self.joint_names,

@@ -1,5 +1,9 @@
 """Reading robot files (TOML): MDH rows, limits, link inertias, tool and home configuration.
 
+Frame 6 of a robot file is the robot's flange as its controller defines it, so its ``[tool]``
+(:func:`~weldopt.kinematics.tool.read_tool`, re-exported here) is ``T_flange_tcp`` and
+``T_6_flange`` is the identity.
+
 The schema is documented in ``docs/robot-file.md``. Every error is a
 :class:`~weldopt.errors.RobotFileError` naming the file and the field.
 """
@@ -13,11 +17,11 @@ import numpy as np
 
 from weldopt._schema import Table, angle_value, as_array, read_toml
 from weldopt.ceilings import MAX_COORDINATE
-from weldopt.core.rotations import check_rotation, rotation_from_euler_zyx
-from weldopt.errors import InputError, RobotFileError
+from weldopt.errors import RobotFileError
 from weldopt.kinematics.link_shapes import LinkShape, capsule_between
 from weldopt.kinematics.mdh import MDHRow
 from weldopt.kinematics.robot import DEFAULT_LIMITS, JointLimits, LinkInertia, Robot
+from weldopt.kinematics.tool import read_tool
 from weldopt.resources import bundled_robots, robot_path
 
 __all__ = ["load_robot", "read_tool"]
@@ -53,30 +57,6 @@ def load_robot(path_or_name: str | Path) -> Robot:
         return read_urdf(path)
     data = read_toml(path, RobotFileError)
     return _parse(Table(data, path, "", RobotFileError), path)
-
-
-def read_tool(table: Table) -> np.ndarray:
-    """Read a ``[tool]`` table into ``T_6_tcp`` ``(4, 4)``.
-
-    Keys: ``translation`` ``[x, y, z]`` [m] (default zeros) and at most one of ``rotation``
-    (a 3x3 matrix, rows) or ``euler_zyx_deg`` ``[alpha, beta, gamma]`` [deg] (default identity).
-    """
-    T = np.eye(4)
-    T[:3, 3] = table.array("translation", (3,), default=[0.0, 0.0, 0.0], max_abs=MAX_COORDINATE)
-    if table.has("rotation") and table.has("euler_zyx_deg"):
-        raise table.fail("rotation", "give either 'rotation' or 'euler_zyx_deg', not both")
-    if table.has("rotation"):
-        R = table.array("rotation", (3, 3))
-        try:
-            check_rotation(R, "rotation")
-        except InputError as exc:
-            raise table.fail("rotation", str(exc)) from None
-        T[:3, :3] = R
-    elif table.has("euler_zyx_deg"):
-        a, b, g = np.radians(table.array("euler_zyx_deg", (3,)))
-        T[:3, :3] = rotation_from_euler_zyx(a, b, g)
-    table.finish()
-    return T
 
 
 def _parse(top: Table, path: Path) -> Robot:
@@ -138,7 +118,7 @@ def _parse(top: Table, path: Path) -> Robot:
             shapes.extend(_capsules(jt, j + 1))
         jt.finish()
     tool = top.sub("tool", default=None)
-    T_6_tcp = read_tool(tool) if tool is not None else None
+    T_flange_tcp = read_tool(tool) if tool is not None else None  # frame 6 is the flange
     home = top.raw("home", default=None)
     home_arr = None
     if home is not None:
@@ -162,7 +142,7 @@ def _parse(top: Table, path: Path) -> Robot:
             name=name,
             limits=limits,
             links=links,
-            T_6_tcp=T_6_tcp,
+            T_flange_tcp=T_flange_tcp,
             home=home_arr,
             gravity=gravity,
             joint_names=names,

@@ -3,8 +3,9 @@
 Reading (:func:`read_urdf`, reached through :func:`weldopt.load_robot` for a ``.urdf`` path):
 Pinocchio's parser builds the model; the six revolute joints' axes at ``q = 0`` give the MDH
 rows (a fit of the Khalil-Kleinfinger frames: ``z_i`` along joint ``i``'s axis, ``x_i`` along the
-common normal of axes ``i`` and ``i+1``); the flange link's pose in MDH frame 6 goes into the
-tool; position, velocity and effort limits, the link inertias and the collision elements
+common normal of axes ``i`` and ``i+1``); the flange link (the robot's flange as its controller
+defines it, ``tool0`` in ROS-Industrial files) keeps its pose in MDH frame 6 as the robot's
+``T_6_flange``, and the tool (``T_flange_tcp``) is relative to it; position, velocity and effort limits, the link inertias and the collision elements
 (:mod:`weldopt.kinematics.urdf_collision`) come from the URDF,
 acceleration and jerk limits (and optional overrides) from a companion file ``<arm>.urdf.toml``.
 The robot is accepted only when its FK equals the URDF model's at random configurations
@@ -25,6 +26,7 @@ from weldopt._schema import Table, angle_value, as_array, read_toml
 from weldopt.ceilings import MAX_COORDINATE, MAX_FILE_BYTES
 from weldopt.errors import RobotFileError
 from weldopt.kinematics.mdh import MDHRow, fk_mdh_frames
+from weldopt.kinematics.tool import read_tool
 from weldopt.kinematics.urdf_collision import collision_shapes
 from weldopt.kinematics.urdf_write import _unit, companion_path
 
@@ -106,10 +108,10 @@ def read_urdf(path: str | Path) -> Robot:
         T_f_tcp = comp["tool"]
     elif model.existFrame("tcp") and model.frames[model.getFrameId("tcp")].parentJoint == 6:
         T_f_tcp = np.linalg.inv(T_0_f) @ data.oMf[model.getFrameId("tcp")].homogeneous
+        T_f_tcp[3] = [0.0, 0.0, 0.0, 1.0]
     else:
         T_f_tcp = np.eye(4)
-    T_6_tcp = T_6_f @ T_f_tcp
-    T_6_tcp[3] = [0.0, 0.0, 0.0, 1.0]
+    T_6_f[3] = [0.0, 0.0, 0.0, 1.0]
     limits = _limits(model, comp, names, path)
     links = _links(model, data, rows, path)
     shapes = collision_shapes(model, path, rows)
@@ -121,7 +123,8 @@ def read_urdf(path: str | Path) -> Robot:
             name=comp.get("name") or model.name or path.stem,
             limits=limits,
             links=links,
-            T_6_tcp=T_6_tcp,
+            T_flange_tcp=T_f_tcp,
+            T_6_flange=T_6_f,
             home=comp.get("home"),
             gravity=comp.get("gravity", (0.0, 0.0, -9.81)),
             joint_names=names,
@@ -355,7 +358,7 @@ def _read_companion(urdf: Path) -> dict[str, Any]:
         )
     tool = top.sub("tool", default=None)
     if tool is not None:
-        out["tool"] = _read_tool(tool)
+        out["tool"] = read_tool(tool)
     lim = top.sub("limits", default=None)
     if lim is not None:
         for key in ("velocity", "acceleration", "jerk", "effort"):
@@ -364,27 +367,6 @@ def _read_companion(urdf: Path) -> dict[str, Any]:
         lim.finish()
     top.finish()
     return out
-
-
-def _read_tool(table: Table) -> np.ndarray:
-    """``[tool]`` as in a robot file (``robot_file.read_tool``, not imported: it imports us)."""
-    from weldopt.core.rotations import check_rotation, rotation_from_euler_zyx
-    from weldopt.errors import InputError
-
-    T = np.eye(4)
-    T[:3, 3] = table.array("translation", (3,), default=[0.0, 0.0, 0.0], max_abs=MAX_COORDINATE)
-    if table.has("rotation") and table.has("euler_zyx_deg"):
-        raise table.fail("rotation", "give either 'rotation' or 'euler_zyx_deg', not both")
-    if table.has("rotation"):
-        T[:3, :3] = table.array("rotation", (3, 3))
-        try:
-            check_rotation(T[:3, :3], "rotation")
-        except InputError as exc:
-            raise table.fail("rotation", str(exc)) from None
-    elif table.has("euler_zyx_deg"):
-        T[:3, :3] = rotation_from_euler_zyx(*np.radians(table.array("euler_zyx_deg", (3,))))
-    table.finish()
-    return T
 
 
 def _per_joint(table: Table, key: str) -> np.ndarray:

@@ -1,7 +1,9 @@
 """Writing a robot as a URDF and its companion file (read back by :mod:`weldopt.kinematics.urdf`).
 
-Links ``base_link``, ``link_1`` ... ``link_6`` (link ``i`` is MDH frame ``i``), ``flange`` and
-``tcp`` (fixed joints, ``tcp`` last). Schema: ``docs/robot-file.md`` ("URDF").
+Links ``base_link``, ``link_1`` ... ``link_6`` (link ``i`` is MDH frame ``i``), ``flange`` (the
+robot's flange as its controller defines it, ``T_6_flange`` from ``link_6``) and ``tcp`` (the
+tool ``T_flange_tcp`` from ``flange``), fixed joints, ``tcp`` last. Schema:
+``docs/robot-file.md`` ("URDF").
 """
 
 from __future__ import annotations
@@ -73,7 +75,10 @@ def write_urdf(robot: Robot, path: str | Path, companion: bool = True) -> Path:
     """Write the robot as a URDF, and its companion ``<path>.toml`` (atomically, each).
 
     Links ``base_link``, ``link_1`` ... ``link_6`` (link ``i`` is MDH frame ``i``), ``flange``
-    (frame 6, fixed) and ``tcp`` (``T_6_tcp``, fixed, last); joints carry the robot's names,
+    (the controller's flange, ``T_6_flange`` from ``link_6``, fixed; the identity for a robot
+    file) and ``tcp`` (the tool ``T_flange_tcp`` from ``flange``, fixed, last), so the tool is
+    written relative to the controller's flange, as :func:`weldopt.load_robot` reads it back;
+    joints carry the robot's names,
     position, velocity and effort limits; links carry the inertias and cylinders along the rows.
     The companion holds what URDF cannot: name, gravity, home, acceleration and jerk limits.
 
@@ -121,9 +126,9 @@ def write_urdf(robot: Robot, path: str | Path, companion: bool = True) -> Path:
     parts.append('  <link name="flange"/>\n  <link name="tcp"/>\n')
     parts.append(
         '  <joint name="link_6-flange" type="fixed"><parent link="link_6"/>'
-        f'<child link="flange"/>{_origin(np.eye(4))}</joint>\n'
+        f'<child link="flange"/>{_origin(np.asarray(robot.T_6_flange))}</joint>\n'
         '  <joint name="flange-tcp" type="fixed"><parent link="flange"/>'
-        f'<child link="tcp"/>{_origin(np.asarray(robot.T_6_tcp))}</joint>\n'
+        f'<child link="tcp"/>{_origin(np.asarray(robot.T_flange_tcp))}</joint>\n'
     )
     parts.append("</robot>\n")
     with atomic_path(path) as tmp:
