@@ -128,6 +128,34 @@ def test_the_urdf_flange_is_tool0_and_its_tool_is_the_companions(tmp_path):
     np.testing.assert_allclose(toml.fk(qs, "flange"), tool0, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("name", "urdf"),
+    [
+        ("kuka_kr10r1420", "kuka_kr10r1420.urdf"),
+        ("fanuc_m10ia", "fanuc_m10ia.urdf"),
+        ("abb_irb1600_6_120", "abb_irb1600_6_120.urdf"),
+    ],
+)
+def test_catalogue_frame_6_is_ros_industrial_tool0(name, urdf, tmp_path):
+    """docs/robot-file.md: frame 6 of each catalogue file is ROS-I's tool0, not a rotation of it.
+
+    And loaded with ``flange = "tool0"`` (efforts given), the URDF's flange is that frame.
+    """
+    qs = np.random.default_rng(11).uniform(-2.0, 2.0, (50, 6))
+    tool0 = _tool0(DATA / urdf, qs)
+    robot = weldopt.load_robot(name)
+    np.testing.assert_allclose(robot.fk(qs, "flange"), tool0, atol=1e-14)
+    path = tmp_path / urdf
+    shutil.copy(DATA / urdf, path)
+    (tmp_path / f"{urdf}.toml").write_text(
+        'flange = "tool0"\n[limits]\neffort = 100\n' + _TOOL
+    )
+    arm = weldopt.load_robot(path)
+    np.testing.assert_allclose(arm.fk(qs, "flange") @ arm.T_6_flange, tool0, atol=1e-12)
+    np.testing.assert_allclose(arm.T_flange_tcp, T_TORCH, atol=1e-12)
+    np.testing.assert_allclose(arm.fk(qs, "tcp"), robot.with_tool(T_TORCH).fk(qs, "tcp"), atol=1e-12)
+
+
 def test_same_joints(plans):
     a, _, ta = plan_data(plans["toml"])
     b, _, tb = plan_data(plans["urdf"])

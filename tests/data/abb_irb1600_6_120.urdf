@@ -1,0 +1,74 @@
+<?xml version="1.0"?>
+<!-- Kinematics of the ABB IRB 1600-6/1.2 from ROS-Industrial's abb_irb1600_support/urdf/irb1600_6_12_macro.xacro
+     (https://github.com/ros-industrial/abb_experimental), transcribed for weldopt's tests: joint origins, axes and
+     limits, and the fixed joints to base, flange and tool0, as published there (xacro
+     expressions evaluated); meshes and inertials left out. -->
+<robot name="abb_irb1600_6_120">
+  <link name="base_link"/>
+  <link name="link_1"/>
+  <link name="link_2"/>
+  <link name="link_3"/>
+  <link name="link_4"/>
+  <link name="link_5"/>
+  <link name="link_6"/>
+  <link name="base"/>
+  <link name="flange"/>
+  <link name="tool0"/>
+  <joint name="joint_1" type="revolute">
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="base_link"/>
+    <child link="link_1"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="0" velocity="2.618"/>
+  </joint>
+  <joint name="joint_2" type="revolute">
+    <origin xyz="0.15 0 0.4865" rpy="0 0 0"/>
+    <parent link="link_1"/>
+    <child link="link_2"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.0995" upper="1.9198" effort="0" velocity="2.7925"/>
+  </joint>
+  <joint name="joint_3" type="revolute">
+    <origin xyz="0 0 0.475" rpy="0 0 0"/>
+    <parent link="link_2"/>
+    <child link="link_3"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-4.1015" upper="0.9599" effort="0" velocity="2.9670"/>
+  </joint>
+  <joint name="joint_4" type="revolute">
+    <origin xyz="0.300 0 0" rpy="0 0 0"/>
+    <parent link="link_3"/>
+    <child link="link_4"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-3.4906" upper="3.4906" effort="0" velocity="5.5850"/>
+  </joint>
+  <joint name="joint_5" type="revolute">
+    <origin xyz="0.300 0 0" rpy="0 0 0"/>
+    <parent link="link_4"/>
+    <child link="link_5"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-2.0071" upper="2.0071" effort="0" velocity="6.9813"/>
+  </joint>
+  <joint name="joint_6" type="revolute">
+    <origin xyz="0.065 0 0" rpy="0 0 0"/>
+    <parent link="link_5"/>
+    <child link="link_6"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-6.9813" upper="6.9813" effort="0" velocity="7.854"/>
+  </joint>
+  <joint name="base_link-base" type="fixed">
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="base_link"/>
+    <child link="base"/>
+  </joint>
+  <joint type="fixed" name="joint_6-flange">
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="link_6"/>
+    <child link="flange"/>
+  </joint>
+  <joint name="link_6-tool0" type="fixed">
+    <origin xyz="0 0 0" rpy="0 1.5707963267948966 0" />
+    <parent link="flange" />
+    <child link="tool0" />
+  </joint>
+</robot>
