@@ -109,7 +109,10 @@ def plans(tmp_path_factory):
         .replace('robot = "kuka_kr10r1420"', f'robot = "{urdf.as_posix()}"')
         .replace(_TOOL.strip(), "")
     )
-    return {"toml": _plan(toml_task, tmp / "plan_toml"), "urdf": _plan(urdf_task, tmp / "plan_urdf")}
+    return {
+        "toml": _plan(toml_task, tmp / "plan_toml"),
+        "urdf": _plan(urdf_task, tmp / "plan_urdf"),
+    }
 
 
 def test_the_urdf_flange_is_tool0_and_its_tool_is_the_companions(tmp_path):
@@ -147,13 +150,13 @@ def test_catalogue_frame_6_is_ros_industrial_tool0(name, urdf, tmp_path):
     np.testing.assert_allclose(robot.fk(qs, "flange"), tool0, atol=1e-14)
     path = tmp_path / urdf
     shutil.copy(DATA / urdf, path)
-    (tmp_path / f"{urdf}.toml").write_text(
-        'flange = "tool0"\n[limits]\neffort = 100\n' + _TOOL
-    )
+    (tmp_path / f"{urdf}.toml").write_text('flange = "tool0"\n[limits]\neffort = 100\n' + _TOOL)
     arm = weldopt.load_robot(path)
     np.testing.assert_allclose(arm.fk(qs, "flange") @ arm.T_6_flange, tool0, atol=1e-12)
     np.testing.assert_allclose(arm.T_flange_tcp, T_TORCH, atol=1e-12)
-    np.testing.assert_allclose(arm.fk(qs, "tcp"), robot.with_tool(T_TORCH).fk(qs, "tcp"), atol=1e-12)
+    np.testing.assert_allclose(
+        arm.fk(qs, "tcp"), robot.with_tool(T_TORCH).fk(qs, "tcp"), atol=1e-12
+    )
 
 
 def test_same_joints(plans):
@@ -278,6 +281,4 @@ def test_robot_keeps_t_6_flange_through_with_tool(tmp_path):
     np.testing.assert_array_equal(other.T_6_flange, robot.T_6_flange)
     np.testing.assert_array_equal(other.T_6_tcp, robot.T_6_flange)
     with pytest.raises(RobotFileError, match="not both"):
-        weldopt.kinematics.robot.Robot(
-            robot.rows, T_flange_tcp=np.eye(4), T_6_tcp=np.eye(4)
-        )
+        weldopt.kinematics.robot.Robot(robot.rows, T_flange_tcp=np.eye(4), T_6_tcp=np.eye(4))

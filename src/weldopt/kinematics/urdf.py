@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from weldopt._schema import Table, angle_value, as_array, read_toml
-from weldopt.ceilings import MAX_COORDINATE, MAX_FILE_BYTES
+from weldopt.ceilings import MAX_FILE_BYTES
 from weldopt.errors import RobotFileError
 from weldopt.kinematics.mdh import MDHRow, fk_mdh_frames
 from weldopt.kinematics.tool import read_tool
