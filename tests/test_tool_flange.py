@@ -271,6 +271,8 @@ def test_read_tool_merges_with_its_base():
     t = Table({"euler_zyx_deg": [0.0, 22.0, 0.0]}, None, "tool", TaskFileError)
     np.testing.assert_allclose(read_tool(t, base=base)[:3, :3], R_TORCH, atol=1e-15)
     np.testing.assert_array_equal(read_tool(t, base=base)[:3, 3], np.zeros(3))
+    with pytest.raises(TaskFileError, match=r"tool.translatoin.*translation"):
+        read_tool(Table({"translatoin": [0, 0, 1]}, None, "tool", TaskFileError), base=base)
     with pytest.raises(TaskFileError, match="tool.shape"):
         read_tool(Table({"shape": 1}, None, "tool", TaskFileError), base=base)
 

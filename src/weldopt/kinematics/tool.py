@@ -56,6 +56,8 @@ def read_tool(table: Table, base: np.ndarray | None = None) -> np.ndarray:
             malformed value, both ``rotation`` and ``euler_zyx_deg``, or an unknown key.
     """
     if not gives_pose(table):
+        for key in POSE_KEYS:  # known here: a misspelt key's message lists them
+            table.raw(key, default=None)
         table.finish()
         return np.eye(4) if base is None else np.array(base, dtype=float)
     T = np.eye(4)
