@@ -92,7 +92,7 @@ def task_from_data(
     tool = top.sub("tool", default=None)
     capsule = read_torch(tool) if in_cell else None  # [tool].collision
     if tool is not None:
-        robot = robot.with_tool(read_tool(tool))
+        robot = robot.with_tool(read_tool(tool, base=robot.T_flange_tcp))
     wp_t = top.sub("workpiece", default=None)
     first = written[0]
     for w in written:
