@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from tests._export_reader import krl_ops, rapid_ops
+
 from weldopt.errors import WeldoptError
 from weldopt.pipeline import plan_task, run_plan
 from weldopt.taskfile import load_task
