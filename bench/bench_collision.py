@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from weldopt.pipeline import plan_task
-from weldopt.planning.air_moves import air_move
-from weldopt.planning.collision import build_collision_model, check_motion
-from weldopt.planning.travel_speed import with_margin
+from weldopt.planning.cell.air_moves import air_move
+from weldopt.planning.cell.collision import build_collision_model, check_motion
+from weldopt.planning.seam.travel_speed import with_margin
+from weldopt.runs.plan import plan_task
 from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
@@ -63,8 +63,8 @@ def main() -> None:
 def clearance_on_the_seam() -> None:
     """tool_axis clearance (examples/job_clamp.toml): the lower seam planned with and without it."""
     from weldopt.core.seam import discretize
-    from weldopt.planning.seam_clearance import SeamClearance
-    from weldopt.planning.seam_plan import plan_seam
+    from weldopt.planning.seam.clearance import SeamClearance
+    from weldopt.planning.seam.plan import plan_seam
 
     task = load_task(EXAMPLE.with_name("job_clamp.toml"))
     assert task.job is not None

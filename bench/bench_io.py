@@ -43,8 +43,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
 
-    from weldopt.pipeline import plan_task
     from weldopt.resources import example_path
+    from weldopt.runs.plan import plan_task
     from weldopt.simulation.simulate import simulate
     from weldopt.taskfile import load_task
 

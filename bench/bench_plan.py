@@ -13,9 +13,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from weldopt.planning.branches import seed_branches
-from weldopt.planning.seam_nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp
-from weldopt.planning.seam_plan import choose_formulation
+from weldopt.planning.seam.branches import seed_branches
+from weldopt.planning.seam.nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp
+from weldopt.planning.seam.plan import choose_formulation
 from weldopt.taskfile import load_task
 
 SIZES = (100, 200, 400, 800, 1600)

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from weldopt.outputs import has_plan, load_plan_dir
 from weldopt.resources import example_path
+from weldopt.runs.outputs import has_plan, load_plan_dir
 from weldopt.simulation.contact import penetration
 from weldopt.simulation.simulate import simulate
 
@@ -34,7 +34,7 @@ def load_or_plan(plan_dir: str | None):
     """The plan of the contact example: from ``plan_dir``, or planned into a temporary folder."""
     if plan_dir and has_plan(plan_dir):
         return load_plan_dir(plan_dir)
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
     from weldopt.taskfile import load_task
 
     folder = plan_dir or tempfile.mkdtemp(prefix="bench_sim_")

@@ -7,7 +7,7 @@ For each seam piece of the bundled examples (the joint path from Gauss-Newton IK
 at every seam sample, interpolated by the same not-a-knot cubic spline in both), with the
 robot's joint velocity and acceleration limits and no speed cap:
 
-- **ours**: :func:`weldopt.planning.time_law.time_path` (one 1-DOF ruckig profile, rest to rest, bounds on
+- **ours**: :func:`weldopt.planning.timing.time_law.time_path` (one 1-DOF ruckig profile, rest to rest, bounds on
   the path parameter derived from the joint velocity, acceleration *and jerk* limits) at the
   constant cruise speed that minimises its duration (a scan of 48 speeds up to the highest
   feasible one, refined by golden section);
@@ -18,7 +18,7 @@ robot's joint velocity and acceleration limits and no speed cap:
   limit jerk.
 
 Durations are the time laws' own; the peak ratios are measured on the law sampled at 4 ms by the
-finite differences of :mod:`weldopt.planning.verify` (so TOPP-RA's jerk, which it does not bound, shows
+finite differences of :mod:`weldopt.planning.checks.verify` (so TOPP-RA's jerk, which it does not bound, shows
 up). Compute times are the median of ``--repeats`` runs (``time.perf_counter``): for ours, the
 whole speed search, and one law at the chosen speed including building its spline (as TOPP-RA's
 time includes building its ``SplineInterpolator``).
@@ -39,11 +39,11 @@ import pinocchio as pin
 
 import weldopt
 from weldopt.kinematics.robot import JointLimits
-from weldopt.planning.joint_path import JointPath
-from weldopt.planning.path_bounds import speed_limit
-from weldopt.planning.time_law import time_path
-from weldopt.planning.travel_speed import seam_pieces
-from weldopt.planning.verify import finite_differences
+from weldopt.planning.checks.verify import finite_differences
+from weldopt.planning.seam.travel_speed import seam_pieces
+from weldopt.planning.timing.joint_path import JointPath
+from weldopt.planning.timing.path_bounds import speed_limit
+from weldopt.planning.timing.time_law import time_path
 from weldopt.taskfile import Task, load_task
 
 DT = 0.004  # [s], the sampling period of the peak-ratio check

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from weldopt.core.seam import Seam
-from weldopt.planning.seam_nlp import PathResult
+from weldopt.planning.seam.nlp import PathResult
 from weldopt.taskfile import Task, load_task
 
 SEED_Q = np.array([-0.3, -0.5, 0.5, 0.0, -1.0, 0.0])
@@ -88,8 +88,8 @@ def bundled(name: str = "seam_line") -> Task:
 
 
 def timed(task: Task, path: PathResult, **options):
-    """:func:`~weldopt.planning.timeline.time_parametrize` with ``task``'s values."""
-    from weldopt.planning.timeline import time_parametrize
+    """:func:`~weldopt.planning.seam.timeline.time_parametrize` with ``task``'s values."""
+    from weldopt.planning.seam.timeline import time_parametrize
 
     return time_parametrize(
         task.robot,
@@ -105,8 +105,8 @@ def timed(task: Task, path: PathResult, **options):
 
 
 def seam_plan_of(task: Task, **options):
-    """:func:`~weldopt.planning.seam_plan.plan_seam` with ``task``'s values."""
-    from weldopt.pipeline import plan_task_seam
+    """:func:`~weldopt.planning.seam.plan.plan_seam` with ``task``'s values."""
+    from weldopt.runs.plan import plan_task_seam
 
     return plan_task_seam(task, **options)
 

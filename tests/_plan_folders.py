@@ -7,8 +7,8 @@ from pathlib import Path
 
 from weldopt._io import write_json
 from weldopt.core.trajectory import Trajectory
-from weldopt.plan_folder import PlanFolder, open_plan_folder
-from weldopt.plan_manifest import Provenance
+from weldopt.runs.folder import PlanFolder, open_plan_folder
+from weldopt.runs.manifest import Provenance
 from weldopt.taskfile import load_task
 
 

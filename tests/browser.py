@@ -421,7 +421,7 @@ def docs_screenshot(
     """
     from PIL import Image
 
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
     from weldopt.taskfile import load_task
     from weldopt.viewer.scene import tcp_path
     from weldopt.viewer.viewer import Viewer
@@ -464,7 +464,7 @@ def docs_job_screenshot(out: str | Path, size: tuple[int, int] = (1200, 800)) ->
     from PIL import Image
 
     from weldopt.cli import main
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
     from weldopt.taskfile import load_task
 
     exe = find_chromium()

@@ -12,8 +12,8 @@ import pytest
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import WeldoptError
 from weldopt.kinematics.mdh import fk_mdh_frames
-from weldopt.pipeline import plan_task, run_plan
-from weldopt.planning.sequence import best_order
+from weldopt.planning.cell.sequence import best_order
+from weldopt.runs.plan import plan_task, run_plan
 from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"

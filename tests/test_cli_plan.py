@@ -146,7 +146,7 @@ def test_a_new_plan_removes_the_older_plans_plots_and_simulation(tmp_path, plann
 
     from _plan_folders import debris
 
-    from weldopt.outputs import load_plan_dir
+    from weldopt.runs.outputs import load_plan_dir
 
     out = tmp_path / "out"
     shutil.copytree(planned, out)

@@ -350,7 +350,7 @@ def test_air_via_points_are_approximated_and_the_ends_exact(plans, tmp_path):
     """Default [export]: PTP via points C_PTP ($APO.CPTP 1 %), MoveAbsJ zAir (1 mm); the first,
     last, weld start and end exact; zones 0 make every air point an exact stop."""
     from weldopt.export import write_export
-    from weldopt.export_run import weld_specs
+    from weldopt.runs.export import weld_specs
 
     folder = plans["seam_arc"]
     checked = check_export(folder)

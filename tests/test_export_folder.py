@@ -22,8 +22,8 @@ from _plan_folders import debris, snapshot
 
 from weldopt.cli import main
 from weldopt.errors import InputError, OutputError
-from weldopt.outputs import load_plan_dir
-from weldopt.plan_folder import open_plan_folder
+from weldopt.runs.folder import open_plan_folder
+from weldopt.runs.outputs import load_plan_dir
 
 KRL = ("weld.src", "weld.dat")
 RAPID = ("weld.mod",)
@@ -166,7 +166,7 @@ def test_export_being_a_file_is_refused(folder, capsys):
 def test_a_failed_export_leaves_the_previous_export_byte_for_byte(folder, monkeypatch, capsys):
     assert _export(folder, "--to", "krl,rapid") == 0
     before = snapshot(folder)
-    import weldopt.export_run as run
+    import weldopt.runs.export as run
 
     real = run.write_export
 
@@ -196,7 +196,7 @@ def test_a_rename_refused_mid_commit_puts_the_previous_export_back(folder, monke
         return real(src, dst)
 
     monkeypatch.setattr(os, "replace", refuses_placing_weld_src)
-    from weldopt.export_run import export_plan_folder
+    from weldopt.runs.export import export_plan_folder
 
     with pytest.raises(OutputError):
         export_plan_folder(folder, ("krl",), 0.001)

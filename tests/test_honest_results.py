@@ -32,10 +32,10 @@ from weldopt.errors import (
     Unreachable,
     WeldoptError,
 )
-from weldopt.planning.branches import MAX_JUMP, seed_branches
-from weldopt.planning.seam_nlp import build_seam_nlp
-from weldopt.planning.time_law import RUCKIG_MAX_DURATION, joint_move
-from weldopt.planning.verify import verify_trajectory
+from weldopt.planning.checks.verify import verify_trajectory
+from weldopt.planning.seam.branches import MAX_JUMP, seed_branches
+from weldopt.planning.seam.nlp import build_seam_nlp
+from weldopt.planning.timing.time_law import RUCKIG_MAX_DURATION, joint_move
 from weldopt.resources import example_path
 from weldopt.taskfile import load_task
 
@@ -79,7 +79,7 @@ def _static(q: np.ndarray, n: int = 8, dt: float = 0.004) -> Trajectory:
 # ------------------------------------------------------------------ the travel speed is held
 def test_an_unholdable_travel_speed_fails_with_a_speed_that_plans(tmp_path):
     """The issue's case: 1.4 m/s on the default seam used to exit 0 with the TCP at 0.245 m/s."""
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
 
     task = load_task(_task_file(tmp_path, speed="1.4"))
     with pytest.raises(Infeasible, match=r"1\.4 m/s cannot be held on the seam") as exc:
@@ -145,7 +145,7 @@ def test_the_batched_torques_are_m_qdd_plus_h_at_every_sample(robot, rng, batche
     """joint_torques (all samples in one rneaInParallel call; or one rnea call per sample, for
     a Pinocchio built without OpenMP) against M(q) qdd + h(q, qd) by CRBA and the non-linear
     effects, sample by sample, on random states."""
-    from weldopt.planning.torques import joint_torques
+    from weldopt.planning.checks.torques import joint_torques
 
     if not batched:
         monkeypatch.delattr(pin, "rneaInParallel")
@@ -199,7 +199,7 @@ def test_the_certified_plans_stay_within_their_effort_limits(name):
 def test_an_arm_that_cannot_hold_itself_is_refused_naming_joint_time_and_torque(
     tmp_path, pattern, repl
 ):
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
 
     robot_file = _robot_file(tmp_path, pattern, repl)
     task = load_task(_task_file(tmp_path, robot=robot_file))
@@ -227,7 +227,7 @@ def test_an_arm_that_cannot_hold_itself_is_refused_naming_joint_time_and_torque(
 
 
 def test_torques_are_in_the_report(tmp_path):
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
 
     out = run_plan(load_task(_task_file(tmp_path)), tmp_path / "out")
     rep = out.report["verification"]

@@ -4,7 +4,9 @@ Rules (docs/design.md): no import cycle between modules; ``core`` imports only t
 and itself; ``kinematics`` base, ``core`` and itself; ``planning`` base, ``core``, ``kinematics``
 and itself; ``simulation`` those and ``planning``; ``viewer`` those and ``simulation``; ``export``
 base, ``core``, ``kinematics``, ``planning``. A subpackage's ``__init__.py`` re-exports and is not
-counted as an edge. And module sizes: none over 950 lines, at most two over 600.
+counted as an edge. Inside ``planning`` the rooms (``seam``, ``timing``, ``cell``, ``checks`` and
+planning's own top modules) are layered too (``PLANNING_ROOMS``); ``runs`` and ``taskfile``
+are top packages that no lower layer imports. And module sizes: none over 600 lines.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ ALLOWED = {
     "viewer": {"base", "core", "kinematics", "planning", "simulation", "viewer"},
     "export": {"base", "core", "kinematics", "planning", "export"},
 }
-"""Layer -> the layers it may import. Modules outside these (task, pipeline, plots, plan folder,
+"""Layer -> the layers it may import. Modules outside these (task, runs, taskfile, plots,
 cli, study) are the top: they read files and call the stages, and nothing below imports them."""
 
 
@@ -131,14 +133,87 @@ def test_no_import_cycle_between_modules():
 
 def test_the_layer_rules_see_an_edge_that_breaks_them():
     # the checker itself: a planning module importing the task reader is caught
-    assert _layer("weldopt.planning.timeline") == "planning"
+    assert _layer("weldopt.planning.seam.timeline") == "planning"
     assert _layer("weldopt.taskfile") == "top" and "top" not in ALLOWED["planning"]
     assert _resolve("weldopt.taskfile.load_task") == "weldopt.taskfile"
 
 
 def test_module_sizes():
     sizes = {m: len(p.read_text().splitlines()) for m, p in MODULES.items()}
-    over_950 = {m: n for m, n in sizes.items() if n > 950}
     over_600 = {m: n for m, n in sizes.items() if n > 600}
-    assert not over_950, f"modules over 950 lines: {over_950}"
-    assert len(over_600) <= 2, f"more than two modules over 600 lines: {over_600}"
+    assert not over_600, f"modules over 600 lines: {over_600}"
+
+
+# --- planning rooms and the top packages (restructure.py) ---
+
+PLANNING_ROOMS = {
+    "timing": {"timing"},
+    "cell": {"timing", "cell"},
+    "checks": {"timing", "checks"},
+    "seam": {"timing", "cell", "seam"},
+    "top": {"timing", "cell", "checks", "seam", "top"},
+}
+"""Planning room -> the rooms it may import. ``top`` is planning's own modules (the stage chains:
+``plan``, ``job``): any room below may be used by them, none of them by a room. The rooms are
+layered, so they stay acyclic as rooms: timing < cell, checks < seam < top."""
+
+TOP_PACKAGES = {"runs", "taskfile"}
+"""The top-level tower's packages (a plan run, the task file reader): no lower layer imports them."""
+
+
+def _room(mod: str) -> str | None:
+    """The planning room of ``mod`` (``top`` for planning's own modules), or None outside planning."""
+    parts = mod.split(".")
+    if parts[:2] != ["weldopt", "planning"] or len(parts) < 3:
+        return None
+    if parts[2] in PLANNING_ROOMS and parts[2] != "top":
+        return parts[2]
+    if len(parts) == 3 and MODULES.get(mod, PKG).name != "__init__.py":
+        return "top"
+    return "?" + parts[2]
+
+
+def test_the_planning_rooms_table_is_acyclic():
+    state: dict[str, int] = {}
+
+    def visit(r: str, path: list[str]) -> None:
+        state[r] = 1
+        for t in sorted(PLANNING_ROOMS[r] - {r}):
+            assert state.get(t) != 1, "room cycle: " + " -> ".join(path + [r, t])
+            if t not in state:
+                visit(t, path + [r])
+        state[r] = 2
+
+    for r in sorted(PLANNING_ROOMS):
+        if r not in state:
+            visit(r, [])
+
+
+@pytest.mark.parametrize(
+    "mod", sorted(m for m in MODULES if _room(m) is not None and not _is_reexport(m))
+)
+def test_every_planning_module_imports_only_its_own_and_lower_rooms(mod):
+    room = _room(mod)
+    assert room in PLANNING_ROOMS, f"{mod}: {room[1:]}/ is no room of PLANNING_ROOMS"
+    bad = sorted(
+        t for t in EDGES[mod] if _room(t) is not None and _room(t) not in PLANNING_ROOMS[room]
+    )
+    assert not bad, f"{mod} ({room}) imports {bad}"
+
+
+def test_no_lower_layer_imports_the_top_packages():
+    bad = sorted(
+        f"{m} -> {t}"
+        for m, e in EDGES.items()
+        if _layer(m) != "top"
+        for t in e
+        if (t.split(".") + [""])[1] in TOP_PACKAGES
+    )
+    assert not bad, f"lower layers import the top packages: {bad}"
+
+
+def test_the_room_rules_see_an_edge_that_breaks_them():
+    assert _room("weldopt.planning.timing.time_law") == "timing"
+    assert _room("weldopt.planning.seam.nlp") == "seam"
+    assert "seam" not in PLANNING_ROOMS["timing"] and "top" not in PLANNING_ROOMS["seam"]
+    assert _layer("weldopt.runs.plan") == "top" and _room("weldopt.core.seam") is None

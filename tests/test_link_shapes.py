@@ -11,8 +11,8 @@ import pytest
 import weldopt
 from weldopt.errors import InputError, RobotFileError
 from weldopt.kinematics.mdh import fk_mdh_frames, mdh_transform
-from weldopt.planning.cell import Body, Cell, pose_from
-from weldopt.planning.collision import build_collision_model
+from weldopt.planning.cell.bodies import Body, Cell, pose_from
+from weldopt.planning.cell.collision import build_collision_model
 from weldopt.resources import robot_path
 
 SPHERE_C = np.array([0.45, 0.25, 0.35])

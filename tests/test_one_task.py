@@ -18,7 +18,7 @@ import pytest
 from tests._export_reader import krl_ops, rapid_ops
 
 from weldopt.errors import WeldoptError
-from weldopt.pipeline import plan_task, run_plan
+from weldopt.runs.plan import plan_task, run_plan
 from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

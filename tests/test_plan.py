@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from weldopt.core.seam import Seam
 from weldopt.errors import Infeasible, Unreachable
-from weldopt.planning.seam_nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp, torch_angles
+from weldopt.planning.seam.nlp import OptimizeOptions, build_seam_nlp, solve_seam_nlp, torch_angles
 from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -126,7 +126,7 @@ step = 0.002
         seam_plan_of(load_task(path))
     assert "singularity" in str(info.value)
     task = load_task(path)
-    from weldopt.planning.branches import seed_branches
+    from weldopt.planning.seam.branches import seed_branches
 
     report = seed_branches(task.robot, task.samples())
     reasons = {s.reason for s in report.seeds}
@@ -202,7 +202,7 @@ def test_the_assembled_constraint_jacobian_equals_casadis_and_finite_differences
     expression, entry by entry and in its pattern, and against central differences of g."""
     import casadi as ca
 
-    from weldopt.planning.seam_nlp import _params
+    from weldopt.planning.seam.nlp import _params
 
     task = load_task(EXAMPLES / "seam_arc.toml")
     smp = task.samples()
@@ -250,7 +250,7 @@ def test_the_assembled_constraint_jacobian_equals_casadis_and_finite_differences
 def test_the_assembled_hessian_equals_casadis_second_derivatives(formulation, slots, robot):
     import casadi as ca
 
-    from weldopt.planning.seam_nlp import _params
+    from weldopt.planning.seam.nlp import _params
 
     task = load_task(EXAMPLES / "seam_arc.toml")  # lines and an arc: varying spacing
     smp = task.samples()

@@ -23,10 +23,10 @@ from weldopt._io import atomic_path, write_json
 from weldopt.cli import main
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import InputError, OutputError
-from weldopt.outputs import load_plan_dir
-from weldopt.plan_folder import LOCK, open_plan_folder
-from weldopt.plan_manifest import MANIFEST, Provenance
 from weldopt.resources import example_path
+from weldopt.runs.folder import LOCK, open_plan_folder
+from weldopt.runs.manifest import MANIFEST, Provenance
+from weldopt.runs.outputs import load_plan_dir
 from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -316,7 +316,7 @@ def test_a_task_or_robot_edited_after_planning_is_refused(tmp_path, edited, caps
 
 
 def test_a_task_edited_while_it_is_planned_fails_the_plan(tmp_path, monkeypatch, capsys):
-    import weldopt.planning.seam_plan as seam_plan
+    import weldopt.planning.seam.plan as seam_plan
 
     task, _ = _task_and_robot(tmp_path)
     real = seam_plan.plan_seam

@@ -108,7 +108,7 @@ def _cand(branch: str, margin: float, objective: float, ok: bool = True) -> Simp
 
 
 def test_the_larger_margin_wins_over_a_2_percent_lower_objective():
-    from weldopt.planning.seam_plan import rank_paths
+    from weldopt.planning.seam.plan import rank_paths
 
     # the case of the issue: front-down-noflip 3.0 % / 3.4363, front-up-flip 13.9 % / 3.5178
     c = [_cand("front-down-noflip", 0.030, 3.43631), _cand("front-up-flip", 0.139, 3.51778)]
@@ -122,7 +122,7 @@ def test_the_larger_margin_wins_over_a_2_percent_lower_objective():
 
 @pytest.mark.slow
 def test_all_branches_on_the_bundled_seam_keeps_the_larger_margin():
-    from weldopt.pipeline import plan_task
+    from weldopt.runs.plan import plan_task
 
     task = load_task("seam_torch")  # where the issue saw 3.0 % chosen over 13.9 %
     seam = plan_task(task, all_branches=True).seam
@@ -150,7 +150,7 @@ def _robot_file() -> str:
 
 
 def test_an_unreachable_seam_says_it_once_with_the_distance_and_a_mm_hint(tmp_path, robot):
-    from weldopt.pipeline import plan_task
+    from weldopt.runs.plan import plan_task
 
     task = load_task(_far_task(tmp_path, "[[550, -0.05, 100], [550, 0.05, 100]]"))
     with pytest.raises(Unreachable) as info:
@@ -172,7 +172,7 @@ def _r1(robot) -> float:
 
 
 def test_a_slightly_unreachable_seam_gets_no_mm_hint(tmp_path):
-    from weldopt.pipeline import plan_task
+    from weldopt.runs.plan import plan_task
 
     task = load_task(_far_task(tmp_path, "[[0.6, 0.2, 0.1], [0.6, 0.9, 0.1]]"))
     with pytest.raises(Unreachable) as info:

@@ -12,10 +12,10 @@ import tomllib
 from weldopt.core.seam import discretize
 from weldopt.errors import WeldoptError
 from weldopt.kinematics.mdh import fk_mdh_frames
-from weldopt.pipeline import plan_task
-from weldopt.planning.collision import build_collision_model
-from weldopt.planning.seam_clearance import SeamClearance
-from weldopt.planning.seam_plan import plan_seam
+from weldopt.planning.cell.collision import build_collision_model
+from weldopt.planning.seam.clearance import SeamClearance
+from weldopt.planning.seam.plan import plan_seam
+from weldopt.runs.plan import plan_task
 from weldopt.taskfile import load_task
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
@@ -135,7 +135,7 @@ def test_windows_too_narrow_to_clear_are_refused_saying_so(tmp_path: Path) -> No
 @pytest.mark.slow
 def test_tool_axis_job_over_the_clamp_plans_and_its_trajectory_clears_it(tmp_path: Path) -> None:
     from weldopt.core.trajectory import Trajectory
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
 
     bundled = EXAMPLE.with_name("job_clamp.toml")  # the example is this task
     generated = tomllib.loads(_task_text(Z_CLEARABLE, 15.0))
@@ -167,7 +167,7 @@ def test_a_study_worker_caches_the_clearance_nlp_apart_from_the_plain_one() -> N
 
 
 def test_measure_gives_the_distances_linearize_measures(tmp_path: Path) -> None:
-    from weldopt.planning.seam_clearance import linearize, measure
+    from weldopt.planning.seam.clearance import linearize, measure
 
     task = load_task(_write(tmp_path, _task_text(Z_CLEARABLE, 20.0)))
     assert task.job is not None

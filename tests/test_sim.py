@@ -546,7 +546,7 @@ def test_cli_runs_the_plan_first_when_the_folder_has_none(tmp_path, press, monke
         calls.append((task.path, plot))
         _write_plan(out_dir, task.path, hold(press[0], 0.2, dt=0.004))
 
-    monkeypatch.setitem(sys.modules, "weldopt.pipeline", types.SimpleNamespace(run_plan=run_plan))
+    monkeypatch.setitem(sys.modules, "weldopt.runs.plan", types.SimpleNamespace(run_plan=run_plan))
     out = tmp_path / "fresh"
     assert main(["simulate", str(task_file), "--out", str(out)]) == 0
     assert calls == [(task_file, False)]
@@ -562,7 +562,7 @@ def test_cli_runs_the_plan_first_when_the_folder_has_none(tmp_path, press, monke
 
 def test_viewer_replays_the_simulated_motion(tmp_path, press, capsys):
     from weldopt.cli import main
-    from weldopt.outputs import load_plan_dir, load_simulated_motion
+    from weldopt.runs.outputs import load_plan_dir, load_simulated_motion
 
     task_file = _short_task(tmp_path, press)
     out = tmp_path / "out"
@@ -637,7 +637,7 @@ def test_a_failed_simulation_keeps_the_older_result(tmp_path, press, capsys):
 
 def test_a_new_simulation_replaces_the_older_ones_files(tmp_path, press):
     from weldopt.cli import main
-    from weldopt.outputs import load_plan_dir, load_simulated_motion
+    from weldopt.runs.outputs import load_plan_dir, load_simulated_motion
 
     task_file = _short_task(tmp_path, press)
     out = tmp_path / "out"

@@ -16,7 +16,7 @@ import tomllib
 
 from weldopt.cli import main
 from weldopt.errors import InputError, OutputError, StudyFileError, WeldoptError
-from weldopt.pipeline import plan_task
+from weldopt.runs.plan import plan_task
 from weldopt.study import load_study, run_study
 from weldopt.study.point import status_word
 from weldopt.study.toml_out import dumps
@@ -126,16 +126,16 @@ def test_a_study_equals_its_points_planned_one_by_one_and_an_external_scheduler_
 def test_a_rerun_after_an_interrupted_run_plans_only_the_missing_points(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import weldopt.pipeline
+    import weldopt.runs.plan
 
     calls: list[float] = []
-    real = weldopt.pipeline.plan_task
+    real = weldopt.runs.plan.plan_task
 
     def counted(task, **kw):
         calls.append(task.speed)
         return real(task, **kw)
 
-    monkeypatch.setattr(weldopt.pipeline, "plan_task", counted)
+    monkeypatch.setattr(weldopt.runs.plan, "plan_task", counted)
     study = load_study(_study(tmp_path))
     out = tmp_path / "out"
 
@@ -386,7 +386,7 @@ def test_study_points_of_a_cell_job_equal_the_full_plan_of_each_point(
 ) -> None:
     """The bundled placement study's path (worker NLP cache, in memory) against plan_task of
     the cell task file written out with the base moved (its own NLPs, no cache)."""
-    import weldopt.planning.seam_nlp as seam_nlp
+    import weldopt.planning.seam.nlp as seam_nlp
     import weldopt.study.point as point
     from weldopt.resources import example_path
 

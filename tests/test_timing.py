@@ -1,4 +1,4 @@
-"""The time law: limits after sampling, travel speed, approach/retract, errors (weldopt.planning.timeline and the modules under it)."""
+"""The time law: limits after sampling, travel speed, approach/retract, errors (weldopt.planning.seam.timeline and the modules under it)."""
 
 from __future__ import annotations
 
@@ -14,11 +14,11 @@ from hypothesis import strategies as st
 from weldopt.core.trajectory import PHASES, Trajectory
 from weldopt.core.workpiece import TORCH_SIDE_TOL
 from weldopt.errors import Infeasible, InputError
-from weldopt.planning.joint_path import JointPath
-from weldopt.planning.path_bounds import path_bounds, speed_limit
-from weldopt.planning.time_law import joint_move, time_path
-from weldopt.planning.travel_speed import LIMIT_MARGIN, seam_pieces
-from weldopt.planning.verify import verify_trajectory
+from weldopt.planning.checks.verify import verify_trajectory
+from weldopt.planning.seam.travel_speed import LIMIT_MARGIN, seam_pieces
+from weldopt.planning.timing.joint_path import JointPath
+from weldopt.planning.timing.path_bounds import path_bounds, speed_limit
+from weldopt.planning.timing.time_law import joint_move, time_path
 
 SEAMS = ["seam_line", "seam_l", "seam_arc"]
 
@@ -388,9 +388,9 @@ def test_verified_ratios_of_the_bundled_plan_are_at_most_one():
 def test_lines_solved_at_once_equal_the_iterative_continuation_point_by_point(name):
     """The closed-form continuation of the approach/retract lines against the reference: the
     iterative IK of each point from the previous point's solution (and FK round trips)."""
-    import weldopt.planning.lines as lines
-    from weldopt.pipeline import plan_task_seam
+    import weldopt.planning.timing.lines as lines
     from weldopt.resources import example_path
+    from weldopt.runs.plan import plan_task_seam
     from weldopt.taskfile import load_task
 
     task = load_task(example_path(f"{name}.toml"))
@@ -410,7 +410,7 @@ def test_lines_solved_at_once_equal_the_iterative_continuation_point_by_point(na
 
 
 def test_a_robot_the_closed_form_does_not_solve_gets_its_lines_by_the_iterative_ik():
-    import weldopt.planning.lines as lines
+    import weldopt.planning.timing.lines as lines
     from weldopt.kinematics.mdh import MDHRow
     from weldopt.kinematics.robot import Robot
 

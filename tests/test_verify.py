@@ -1,4 +1,4 @@
-"""Independent verification of sampled trajectories (weldopt.planning.verify), with negative controls."""
+"""Independent verification of sampled trajectories (weldopt.planning.checks.verify), with negative controls."""
 
 from __future__ import annotations
 
@@ -13,14 +13,14 @@ from hypothesis import strategies as st
 
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import InputError, LimitViolation
-from weldopt.planning.time_law import joint_move
-from weldopt.planning.verify import (
+from weldopt.planning.checks.verify import (
     SAMPLING_RTOL,
     finite_differences,
     noise_floor,
     tcp_speed,
     verify_trajectory,
 )
+from weldopt.planning.timing.time_law import joint_move
 
 
 def _replace(tr: Trajectory, **arrays: np.ndarray) -> Trajectory:
@@ -269,7 +269,7 @@ def _polyline_distance(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
 def test_the_seam_distance_is_the_distance_to_the_polyline_near_it_and_never_less_far_off(
     shape, rng
 ):
-    from weldopt.planning.tcp_path import segment_distances
+    from weldopt.planning.timing.tcp_path import segment_distances
 
     h = 0.002  # a seam's step
     s = np.arange(0.0, 0.2 + h / 2, h)

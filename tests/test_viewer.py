@@ -499,7 +499,7 @@ def test_cli_view_with_zmq_url_pushes_and_returns(tmp_path, traj, capsys):
 
 def test_cli_view_html_of_the_planned_bundled_example(tmp_path, capsys):
     from weldopt.cli import main
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
     from weldopt.viewer.viewer import DEFAULT_FPS
 
     plan = tmp_path / "plan"

@@ -169,7 +169,7 @@ def test_the_closest_approach_is_marked_on_the_part_at_its_distance(job_scene):
     d_box = float(np.linalg.norm(gap))
     assert d_box == pytest.approx(float(m.group(1)) * 1e-3, abs=0.06e-3)  # name rounds to 0.1 mm
     # and the point lies on the torch capsule's surface: coal's distance of the same pair
-    from weldopt.planning.collision import build_collision_model
+    from weldopt.planning.cell.collision import build_collision_model
 
     model = build_collision_model(task.robot, task.job.cell)
     pairs = [model.pair_name(k) for k in range(len(model.pairs))]
@@ -228,7 +228,7 @@ def test_cli_view_of_a_job_plan_draws_the_cell_and_the_reported_closest(job_plan
 # ----------------------------------------------------------------------------- real browser
 @pytest.fixture(scope="module")
 def job_plan(tmp_path_factory) -> Path:
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
 
     folder = tmp_path_factory.mktemp("jobplan") / "plan"
     run_plan(load_task(_job_file()), folder)
@@ -264,7 +264,7 @@ def test_view_html_of_the_job_shows_the_obstacle_and_without_the_cell_does_not(
     chromium, job_plan, tmp_path
 ):
     from weldopt.cli import main
-    from weldopt.outputs import load_plan_dir
+    from weldopt.runs.outputs import load_plan_dir
     from weldopt.viewer.viewer import write_html
 
     with_cell = tmp_path / "job.html"
@@ -290,7 +290,7 @@ def test_view_html_of_the_job_shows_the_obstacle_and_without_the_cell_does_not(
 def test_cylinder_sphere_and_mesh_bodies_are_drawn_at_their_poses(robot):
     import trimesh
 
-    from weldopt.planning.cell import Body, Cell
+    from weldopt.planning.cell.bodies import Body, Cell
     from weldopt.viewer.viewer import Viewer
 
     T_wb = _pose([0.2, 0.1, 0.0], [30.0, 0.0, 0.0])

@@ -17,7 +17,7 @@ from weldopt.core.seam import Arc, Line, Seam, discretize
 from weldopt.core.torch_angles import TorchAngles, angles_of, torch_orientation
 from weldopt.core.weave import Weave, weave_samples
 from weldopt.errors import InputError
-from weldopt.planning.weld_checks import seam_progress
+from weldopt.planning.checks.weld_checks import seam_progress
 
 
 def _unit(v):

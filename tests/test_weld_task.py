@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from weldopt.errors import Infeasible, TaskFileError
-from weldopt.pipeline import plan_task, run_plan
+from weldopt.runs.plan import plan_task, run_plan
 from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

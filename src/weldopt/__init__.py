@@ -34,12 +34,12 @@ from weldopt.kinematics.mdh import MDHRow, fk_mdh, fk_mdh_frames, mdh_transform
 from weldopt.kinematics.representatives import nearest_representative
 from weldopt.kinematics.robot import JointLimits, LinkInertia, Robot
 from weldopt.kinematics.robot_file import load_robot
-from weldopt.pipeline import PlanOutcome, plan_task
-from weldopt.planning.branches import BranchReport, BranchSeed, seed_branches
-from weldopt.planning.seam_nlp import PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
-from weldopt.planning.seam_plan import SeamPlan, plan_seam
-from weldopt.planning.timeline import TimedPlan, time_parametrize
-from weldopt.planning.verify import Verification, verify_trajectory
+from weldopt.planning.checks.verify import Verification, verify_trajectory
+from weldopt.planning.seam.branches import BranchReport, BranchSeed, seed_branches
+from weldopt.planning.seam.nlp import PathResult, SeamNLP, build_seam_nlp, solve_seam_nlp
+from weldopt.planning.seam.plan import SeamPlan, plan_seam
+from weldopt.planning.seam.timeline import TimedPlan, time_parametrize
+from weldopt.runs.plan import PlanOutcome, plan_task
 from weldopt.simulation.contact import ContactParams
 from weldopt.simulation.dynamics import InverseDynamicsResult, inverse_dynamics
 from weldopt.simulation.simulate import SimulationResult, simulate

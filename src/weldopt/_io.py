@@ -31,7 +31,7 @@ __all__ = [
 
 TMP_PREFIX = ".weldopt-tmp-"
 """Prefix of every temporary file or folder weldopt creates; a later run in the same plan folder
-removes the ones a killed process left (:mod:`weldopt.plan_folder`)."""
+removes the ones a killed process left (:mod:`weldopt.runs.folder`)."""
 
 
 def output_error(path: str | Path, exc: OSError, doing: str = "cannot write") -> OutputError:

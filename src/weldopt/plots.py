@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from weldopt.outputs import SIMULATION_PLOTS as _SIM_PNGS
+from weldopt.runs.outputs import SIMULATION_PLOTS as _SIM_PNGS
 
 if TYPE_CHECKING:
     from weldopt.kinematics.jacobian_check import JacobianCheck
@@ -288,7 +288,7 @@ def plot_tcp_speed(
     Returns:
         ``path``.
     """
-    from weldopt.planning.tcp_path import tcp_speed
+    from weldopt.planning.timing.tcp_path import tcp_speed
 
     p = robot.fk(trajectory.q, frame)[:, :3, 3]
     v = tcp_speed(p, trajectory.dt) if len(trajectory) > 2 else np.zeros(len(trajectory))
@@ -315,7 +315,7 @@ def plot_tcp_speed(
                 tw, 0, top, where=arc, color="tab:orange", alpha=0.08, lw=0, label="arc on"
             )
         ax2.set_ylim(0, max(speed, float(vw.max())) * 1e3 * 1.1)
-        from weldopt.planning.tcp_path import steady_mask
+        from weldopt.planning.timing.tcp_path import steady_mask
 
         steady = steady_mask(weld, v, speed, t, None, trajectory.dt)[weld]
         if steady.any():
@@ -342,7 +342,7 @@ def plot_torch_angles(
     """``angles.png``: each seam's measured work and travel angles against its progress.
 
     Args:
-        panels: Per seam: its name, :func:`weldopt.planning.weld_checks.weld_series` of its own
+        panels: Per seam: its name, :func:`weldopt.planning.checks.weld_checks.weld_series` of its own
             plan, and its nominal ``(work, travel)`` [deg] (dashed) or ``None``.
         path: The PNG.
     """
@@ -376,7 +376,7 @@ def plot_weave(panels: list[tuple[str, dict[str, np.ndarray], float]], path: str
     """``weave.png``: each woven seam's TCP lateral offset (along b, in the plate) against its progress.
 
     Args:
-        panels: Per woven seam: its name, its :func:`weldopt.planning.weld_checks.weld_series`
+        panels: Per woven seam: its name, its :func:`weldopt.planning.checks.weld_checks.weld_series`
             and the weave's nominal amplitude [m] (dashed).
         path: The PNG.
     """

@@ -1,6 +1,6 @@
 """``weldopt export DIR``: the plan as ROS 2 YAML, poses CSV, KUKA KRL, ABB RAPID and URDF.
 
-Parses, calls :func:`weldopt.export_run.export_plan_folder` (the files go into ``DIR/export/``,
+Parses, calls :func:`weldopt.runs.export.export_plan_folder` (the files go into ``DIR/export/``,
 committed through the plan folder's one protocol, only the chosen targets' files replaced) and
 prints what was written.
 """
@@ -85,7 +85,7 @@ def report_export(out: Any, run: Any) -> int:
 
     Args:
         out: The console.
-        run: A :class:`weldopt.export_run.ExportRun`.
+        run: A :class:`weldopt.runs.export.ExportRun`.
     """
     import sys
 
@@ -101,6 +101,6 @@ def report_export(out: Any, run: Any) -> int:
 def run(args: argparse.Namespace) -> int:
     """Export and print the files written."""
     from weldopt.cli._common import console
-    from weldopt.export_run import export_plan_folder
+    from weldopt.runs.export import export_plan_folder
 
     return report_export(console(), export_plan_folder(args.folder, args.to, args.tolerance))

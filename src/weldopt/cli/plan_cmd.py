@@ -127,7 +127,7 @@ def print_seam(out: object, r: object, *, all_branches: bool, named: bool) -> No
     prefix = f"seam {name!r}: " if named else ""
     print_branch_report(out, seam.branches, title=f"{prefix}IK branches along the seam")
     if all_branches and len(seam.candidates) > 1:
-        from weldopt.planning.seam_plan import RANKING_RULE, rank_paths
+        from weldopt.planning.seam.plan import RANKING_RULE, rank_paths
 
         t = Table(
             title=f"{prefix}solved branches, best first", caption=f"ranking: {RANKING_RULE}"
@@ -181,8 +181,8 @@ def run(args: argparse.Namespace) -> int:
 
     from weldopt.cli._common import console
     from weldopt.errors import WeldoptError
-    from weldopt.pipeline import run_plan
-    from weldopt.plan_folder import open_plan_folder
+    from weldopt.runs.folder import open_plan_folder
+    from weldopt.runs.plan import run_plan
     from weldopt.taskfile import load_task
 
     out = console()
@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
                     deg=args.deg,
                 )
             if args.export:  # under the same lock, committed right after the plan
-                from weldopt.export_run import export_into
+                from weldopt.runs.export import export_into
 
                 exported = export_into(folder, args.export, args.tolerance)
     except (WeldoptError, KeyboardInterrupt):

@@ -5,7 +5,7 @@
 ``simulation`` section to ``DIR/report.json`` and, with ``--plot``, the PNGs of
 :data:`weldopt.plots.SIMULATION_PLOTS`. The new simulation replaces the previous one (CSV,
 PNGs, report section) in one step, only when it succeeds; a failed or interrupted run leaves
-the folder as it was (:mod:`weldopt.plan_folder`). A task without a ``[contact]`` table is simulated
+the folder as it was (:mod:`weldopt.runs.folder`). A task without a ``[contact]`` table is simulated
 without contact (the report's ``contact.law`` is ``"none"`` and a note says so). The exit
 status is 1 when an actuator torque exceeds its limit (the files are still written).
 """
@@ -24,7 +24,7 @@ from weldopt.cli.plan_cmd import (
 )
 
 if TYPE_CHECKING:
-    from weldopt.plan_folder import PlanFolder
+    from weldopt.runs.folder import PlanFolder
 
 DEFAULT_EXAMPLE = "seam_contact.toml"
 """The bundled task simulated when neither TASK nor a plan in DIR is given."""
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from weldopt.errors import WeldoptError
-    from weldopt.plan_folder import open_plan_folder
+    from weldopt.runs.folder import open_plan_folder
 
     folder = None
     try:
@@ -114,15 +114,15 @@ def _simulate_into(folder: PlanFolder, args: argparse.Namespace) -> int:
     from weldopt.ceilings import check_simulation_steps
     from weldopt.cli._common import console, progress
     from weldopt.errors import InputError
-    from weldopt.outputs import (
+    from weldopt.resources import example_path
+    from weldopt.runs.files import SIMULATION_DEG_CSV
+    from weldopt.runs.outputs import (
         REPORT_JSON,
         SIMULATION_CSV,
         SIMULATION_PLOTS,
         has_plan,
         load_plan_dir,
     )
-    from weldopt.plan_files import SIMULATION_DEG_CSV
-    from weldopt.resources import example_path
     from weldopt.simulation.simulate import simulate
     from weldopt.taskfile import load_task
 
@@ -138,7 +138,7 @@ def _simulate_into(folder: PlanFolder, args: argparse.Namespace) -> int:
             )
         out.print(f"[bold]weldopt simulate[/]: the plan in {path} ({plan.task.path})")
     else:
-        from weldopt.pipeline import run_plan
+        from weldopt.runs.plan import run_plan
 
         task = load_task(args.task if args.task is not None else example_path(DEFAULT_EXAMPLE))
         check_simulation_steps(task.min_duration, args.dt or task.simulation.dt)  # before planning

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     import math
 
     from weldopt.errors import InputError
-    from weldopt.outputs import load_plan_dir
+    from weldopt.runs.outputs import load_plan_dir
     from weldopt.viewer.viewer import serve_and_play, write_html
 
     if not (math.isfinite(args.fps) and args.fps > 0):
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     collision = plan.report.get("collision")
     closest = collision.get("closest") if cell is not None and isinstance(collision, dict) else None
     if args.simulation:
-        from weldopt.outputs import load_simulated_motion
+        from weldopt.runs.outputs import load_simulated_motion
 
         motion = load_simulated_motion(args.dir, plan.trajectory)
     if args.html:
@@ -123,8 +123,8 @@ def _check_html_target(html: str) -> None:
     from pathlib import Path
 
     from weldopt.errors import OutputError
-    from weldopt.plan_files import EXPORT_DIR
-    from weldopt.plan_manifest import MANIFEST, RESERVED
+    from weldopt.runs.files import EXPORT_DIR
+    from weldopt.runs.manifest import MANIFEST, RESERVED
 
     path = Path(html)
     if html == "" or path.is_dir():

@@ -1,6 +1,6 @@
 """Take a plan to the robot: ROS 2 trajectory, Cartesian poses, KUKA KRL, ABB RAPID, URDF.
 
-:func:`write_export` writes a plan's files into a folder; :mod:`weldopt.export_run` (``weldopt
+:func:`write_export` writes a plan's files into a folder; :mod:`weldopt.runs.export` (``weldopt
 export DIR``) reads the plan folder and commits them into ``DIR/export/`` through the plan
 folder's manifest, replacing only the chosen targets' files. See ``docs/export.md``.
 """

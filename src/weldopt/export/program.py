@@ -384,11 +384,11 @@ def _progress(spec: WeldSpec, p_0: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``(K,)`` along-seam progress [m] of every sample.
 
     A woven seam: the exact projection of the TCP onto the seam's centreline
-    (:func:`weldopt.planning.weld_checks.seam_progress`, in frame 0); otherwise the TCP's
+    (:func:`weldopt.planning.checks.weld_checks.seam_progress`, in frame 0); otherwise the TCP's
     path length.
     """
     if spec.weave is not None and spec.seam is not None:
-        from weldopt.planning.weld_checks import seam_progress
+        from weldopt.planning.checks.weld_checks import seam_progress
 
         return seam_progress(spec.seam, p_0)[0]
     return np.cumsum(np.r_[0.0, np.linalg.norm(np.diff(p, axis=0), axis=1)])

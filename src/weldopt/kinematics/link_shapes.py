@@ -2,7 +2,7 @@
 
 A robot file's ``[[joint]] collision`` capsules, or a URDF's ``<collision>`` elements, become
 :class:`LinkShape` values carried by a joint, each posed in that joint's MDH frame.
-:mod:`weldopt.planning.collision` turns them into coal geometry; a joint that has shapes here
+:mod:`weldopt.planning.cell.collision` turns them into coal geometry; a joint that has shapes here
 carries those instead of the capsules generated from the MDH rows.
 """
 

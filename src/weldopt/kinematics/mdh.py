@@ -22,7 +22,7 @@ matrix for a float, for a numpy array of joint values (batched, shape ``(N,)`` g
 joint placements of :mod:`weldopt.kinematics.robot` (the row at ``q = 0``, then a revolute-Z
 joint, since ``T_{i-1,i}(q) = mdh_transform(row, 0) rotZ(direction q)``: a revolute joint about
 ``+z`` or, for ``direction = -1``, about ``-z``), the symbolic forward kinematics of
-the NLP (:mod:`weldopt.planning.seam_nlp`, through :func:`fk_mdh`) and the viewer's link frames.
+the NLP (:mod:`weldopt.planning.seam.nlp`, through :func:`fk_mdh`) and the viewer's link frames.
 :func:`fk_mdh_columns` is the same product applied factor by factor to the columns of ``R`` for
 large batches in a joint-first layout (the FK residuals of the batched closed-form IK, where it
 is cheaper than multiplying ``(8, N, 4, 4)`` matrices; :func:`fk_mdh_batch` gives its result as

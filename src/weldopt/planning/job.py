@@ -3,9 +3,9 @@
 The seams are planned one by one by the one stage chain (:func:`weldopt.planning.plan.plan_seams`:
 branches, seam NLP with clearance rows, time law, weld checks, verification); this module keeps of
 each its approach line, weld and retract line (from rest at the stand-off to rest at the
-stand-off: :func:`weld_rows`), chooses the order (:mod:`weldopt.planning.sequence`), joins the
-pieces by air moves (:mod:`weldopt.planning.air_moves`: home -> first seam, seam -> seam, last
-seam -> home) and proves the whole trajectory collision-free (:mod:`weldopt.planning.collision`),
+stand-off: :func:`weld_rows`), chooses the order (:mod:`weldopt.planning.cell.sequence`), joins the
+pieces by air moves (:mod:`weldopt.planning.cell.air_moves`: home -> first seam, seam -> seam, last
+seam -> home) and proves the whole trajectory collision-free (:mod:`weldopt.planning.cell.collision`),
 block by block, so that every seam gets its own closest approach.
 """
 
@@ -21,17 +21,17 @@ import numpy as np
 
 from weldopt.core.trajectory import Phase, Trajectory
 from weldopt.errors import WeldoptError
-from weldopt.planning.air_moves import AirMove, air_move
-from weldopt.planning.collision import Clearance, CollisionFound, CollisionModel, check_motion
-from weldopt.planning.sequence import best_order
-from weldopt.planning.time_law import joint_move
-from weldopt.planning.travel_speed import with_margin
+from weldopt.planning.cell.air_moves import AirMove, air_move
+from weldopt.planning.cell.collision import Clearance, CollisionFound, CollisionModel, check_motion
+from weldopt.planning.cell.sequence import best_order
+from weldopt.planning.seam.travel_speed import with_margin
+from weldopt.planning.timing.time_law import joint_move
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.cell import Cell
+    from weldopt.planning.cell.bodies import Cell
+    from weldopt.planning.seam.timeline import TimedPlan, TimingOptions
     from weldopt.planning.seam_spec import SeamSpec
-    from weldopt.planning.timeline import TimedPlan, TimingOptions
 
 DETOUR_FACTOR = 3.0
 """Estimated duration of a detour, relative to the blocked straight move, when ordering seams."""

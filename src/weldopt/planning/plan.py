@@ -1,10 +1,10 @@
 """The one stage chain: one seam or many, alone or in a cell, to a typed plan result.
 
 Every seam goes through the same stages (:func:`plan_one_seam`): the closed-form IK branches and
-the seam NLP (:func:`~weldopt.planning.seam_plan.plan_seam`, with clearance rows in a cell), the
-time law with its process timeline (:func:`~weldopt.planning.timeline.time_parametrize`), the
-weld checks (:func:`~weldopt.planning.weld_checks.verify_weld`) and the verification (limits,
-torques: :func:`~weldopt.planning.verify.verify_trajectory`; in a cell, collisions). Then
+the seam NLP (:func:`~weldopt.planning.seam.plan.plan_seam`, with clearance rows in a cell), the
+time law with its process timeline (:func:`~weldopt.planning.seam.timeline.time_parametrize`), the
+weld checks (:func:`~weldopt.planning.checks.weld_checks.verify_weld`) and the verification (limits,
+torques: :func:`~weldopt.planning.checks.verify.verify_trajectory`; in a cell, collisions). Then
 :func:`plan_seams` either keeps the one seam's own trajectory (a seam without a cell: from home to
 home) or joins the seams by air moves and proves the whole job clear
 (:func:`~weldopt.planning.job.join_job`). So a seam says the same in a cell as alone: a woven,
@@ -29,15 +29,15 @@ if TYPE_CHECKING:
     from weldopt.core.trajectory import Trajectory
     from weldopt.core.workpiece import Workpiece
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.cell import Cell
-    from weldopt.planning.collision import Clearance, CollisionModel
+    from weldopt.planning.cell.bodies import Cell
+    from weldopt.planning.cell.collision import Clearance, CollisionModel
+    from weldopt.planning.checks.verification import Verification
+    from weldopt.planning.checks.weld_checks import WeldCheck
     from weldopt.planning.job import JobPlan, SequenceOptions
-    from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
-    from weldopt.planning.seam_plan import SeamPlan
+    from weldopt.planning.seam.nlp import OptimizeOptions, SeamNLP
+    from weldopt.planning.seam.plan import SeamPlan
+    from weldopt.planning.seam.timeline import TimedPlan
     from weldopt.planning.seam_spec import SeamSpec
-    from weldopt.planning.timeline import TimedPlan
-    from weldopt.planning.verification import Verification
-    from weldopt.planning.weld_checks import WeldCheck
 
 __all__ = ["SeamStatus", "SeamResult", "PlanResult", "plan_one_seam", "plan_seams", "NLPProvider"]
 
@@ -173,10 +173,10 @@ def plan_one_seam(
         WeldoptError: A stage failed; ``.seam`` is the seam's name.
     """
     from weldopt.core.weave import weave_infeasible
-    from weldopt.planning.seam_clearance import SeamClearance, clearance_slots
-    from weldopt.planning.seam_plan import plan_seam
-    from weldopt.planning.timeline import time_parametrize
-    from weldopt.planning.verify import verify_trajectory
+    from weldopt.planning.checks.verify import verify_trajectory
+    from weldopt.planning.seam.clearance import SeamClearance, clearance_slots
+    from weldopt.planning.seam.plan import plan_seam
+    from weldopt.planning.seam.timeline import time_parametrize
 
     timing = spec.timing
     try:
@@ -239,7 +239,7 @@ def _check_path(
     model: CollisionModel, plan: SeamPlan, optimize: OptimizeOptions, label: str
 ) -> None:
     """Prove the seam's joint path clear at its samples (the NLP kept the margin there)."""
-    from weldopt.planning.collision import CollisionFound, check_motion
+    from weldopt.planning.cell.collision import CollisionFound, check_motion
 
     try:
         check_motion(model, plan.path.q, what=label, describe=lambda k: f"seam sample {k}")
@@ -263,8 +263,8 @@ def _weld_check(
     timed: TimedPlan,
     workpiece: Workpiece,
 ) -> WeldCheck:
-    """The welder's figures of a seam's timed plan (:func:`~weldopt.planning.weld_checks.verify_weld`)."""
-    from weldopt.planning.weld_checks import verify_weld
+    """The welder's figures of a seam's timed plan (:func:`~weldopt.planning.checks.weld_checks.verify_weld`)."""
+    from weldopt.planning.checks.weld_checks import verify_weld
 
     nominal = None
     if spec.torch is not None:
@@ -381,7 +381,7 @@ def _plan_cell(
     nlp: NLPProvider | None,
     t_wall: float,
 ) -> PlanResult:
-    from weldopt.planning.collision import build_collision_model
+    from weldopt.planning.cell.collision import build_collision_model
     from weldopt.planning.job import JobPiece, SequenceOptions, check_home, join_job, weld_rows
 
     seq = sequence or SequenceOptions()

@@ -18,7 +18,7 @@ from weldopt.core.blend import BlendCorner, blend_corners
 from weldopt.core.seam import Arc, Line, Seam, SeamSamples, discretize
 from weldopt.core.torch_angles import TorchAngles
 from weldopt.core.weave import Weave, weave_samples
-from weldopt.planning.timeline import TimingOptions
+from weldopt.planning.seam.timeline import TimingOptions
 
 __all__ = ["Corners", "SeamSpec", "BLEND_MAX_TURN", "reversed_seam"]
 

@@ -22,7 +22,7 @@ from weldopt.errors import TaskFileError, WeldoptError
 if TYPE_CHECKING:
     from weldopt.core.seam import SeamSamples
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.seam_nlp import OptimizeOptions, SeamNLP
+    from weldopt.planning.seam.nlp import OptimizeOptions, SeamNLP
     from weldopt.study.sweep import Step
 
 __all__ = [
@@ -82,10 +82,10 @@ def nlp_for(
     Keyed by the thread, the robot's kinematics (:func:`_kinematic_key`), the sample count, the formulation,
     the clearance rows (a job's ``tool_axis`` seams) and IPOPT's ``tol`` and ``max_iter``; the returned problem carries ``robot`` (its limits are
     read at solve time). A job's seams each get theirs
-    (:func:`weldopt.pipeline.plan_task`'s ``nlp``).
+    (:func:`weldopt.runs.plan.plan_task`'s ``nlp``).
     """
-    from weldopt.planning.seam_nlp import build_seam_nlp
-    from weldopt.planning.seam_plan import choose_formulation
+    from weldopt.planning.seam.nlp import build_seam_nlp
+    from weldopt.planning.seam.plan import choose_formulation
 
     formulation = choose_formulation(optimize.orientation, samples)
     o = optimize
@@ -164,7 +164,7 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
     """Plan one point in memory and return its row (the :data:`RESULT_COLUMNS`).
 
     The task is built from the data (:func:`weldopt.taskfile.task_from_data`) and planned by
-    :func:`weldopt.pipeline.plan_task` with the worker's NLPs (:func:`nlp_for`, a job's seams
+    :func:`weldopt.runs.plan.plan_task` with the worker's NLPs (:func:`nlp_for`, a job's seams
     too); nothing is written. A point that
     fails -- a value the task reader refuses, an unreachable seam, an infeasible speed, a
     violated limit -- gets the failure's :func:`status_word`, its message as ``reason``, and
@@ -180,7 +180,7 @@ def evaluate_point(data: dict, task_path: Path) -> dict[str, Any]:
         each joint's range), ``min_distance_m`` (NaN without collision bodies), ``cycle_time_s``
         [s] and ``plan_time_s`` [s].
     """
-    from weldopt.pipeline import plan_task
+    from weldopt.runs.plan import plan_task
     from weldopt.taskfile import task_from_data
 
     t0 = time.perf_counter()

@@ -21,7 +21,7 @@ from typing import Any
 
 from weldopt._io import atomic_path, output_error
 from weldopt.errors import InputError, OutputError, WeldoptError
-from weldopt.plan_folder import LOCK
+from weldopt.runs.folder import LOCK
 from weldopt.study.point import RESULT_COLUMNS, evaluate_chunk
 from weldopt.study.sweep import Study
 
@@ -140,7 +140,7 @@ class _StudyFolder:
 
 @contextlib.contextmanager
 def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
-    from weldopt.plan_folder import lock_folder  # the plan folders' flock, reused
+    from weldopt.runs.folder import lock_folder  # the plan folders' flock, reused
 
     if str(path) == "":
         raise InputError("the output folder is an empty path; give a folder name")
@@ -427,7 +427,7 @@ def run_study(
 
 def _write_best(study: Study, values: Sequence[float], out: Path, k: int) -> Path:
     """Plan one point again into the plan folder ``DIR/best/k`` (its task file kept beside)."""
-    from weldopt.pipeline import run_plan
+    from weldopt.runs.plan import run_plan
     from weldopt.study.toml_out import dumps
     from weldopt.taskfile import load_task
 

@@ -16,7 +16,7 @@ from weldopt._schema import Table
 from weldopt.ceilings import MAX_COORDINATE
 from weldopt.core.seam import Arc, Line, Seam
 from weldopt.errors import InputError
-from weldopt.planning.cell import (
+from weldopt.planning.cell.bodies import (
     BODY_TYPES,
     Body,
     Cell,

@@ -16,11 +16,11 @@ from weldopt.core.weave import Weave
 from weldopt.core.workpiece import Workpiece
 from weldopt.export.options import ExportOptions
 from weldopt.kinematics.robot import Robot
-from weldopt.planning.cell import Cell
+from weldopt.planning.cell.bodies import Cell
 from weldopt.planning.job import JobSpec, SequenceOptions
-from weldopt.planning.seam_nlp import OptimizeOptions
+from weldopt.planning.seam.nlp import OptimizeOptions
+from weldopt.planning.seam.timeline import TimingOptions
 from weldopt.planning.seam_spec import SeamSpec
-from weldopt.planning.timeline import TimingOptions
 from weldopt.simulation.contact import ContactParams
 from weldopt.simulation.simulate import SimulationOptions
 

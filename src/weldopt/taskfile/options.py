@@ -18,8 +18,8 @@ from weldopt.ceilings import MAX_COORDINATE
 from weldopt.errors import OptionError, TaskFileError
 from weldopt.export.options import ExportOptions
 from weldopt.kinematics.robot import Robot
-from weldopt.planning.seam_nlp import ORIENTATION_MODES, OptimizeOptions
-from weldopt.planning.timeline import CORNER_MODES, TimingOptions
+from weldopt.planning.seam.nlp import ORIENTATION_MODES, OptimizeOptions
+from weldopt.planning.seam.timeline import CORNER_MODES, TimingOptions
 from weldopt.simulation.contact import CONTACT_LAWS, ContactParams
 from weldopt.simulation.simulate import SimulationOptions
 

@@ -22,9 +22,9 @@ from weldopt.core.workpiece import MOTION_KINDS, PlaneMotion, Workpiece
 from weldopt.errors import InputError, RobotFileError, TaskFileError, WeldoptError
 from weldopt.kinematics.robot import Robot
 from weldopt.kinematics.robot_file import load_robot, read_tool
-from weldopt.planning.cell import Body, plate_body
+from weldopt.planning.cell.bodies import Body, plate_body
+from weldopt.planning.seam.timeline import TimingOptions
 from weldopt.planning.seam_spec import SeamSpec
-from weldopt.planning.timeline import TimingOptions
 from weldopt.resources import bundled_examples, example_path, find_example
 from weldopt.simulation.simulate import SimulationOptions
 from weldopt.taskfile.cell import is_job, read_base, read_body, read_cell, read_torch, to_base

@@ -24,7 +24,7 @@ from weldopt.core.seam import Arc, Line, Seam, sample_count, smallest_step
 from weldopt.core.torch_angles import MAX_TORCH_ANGLE_DEG, TorchAngles
 from weldopt.core.weave import WEAVE_PATTERNS, Weave
 from weldopt.errors import InputError, TaskFileError
-from weldopt.planning.timeline import CORNER_MODES, TimingOptions
+from weldopt.planning.seam.timeline import CORNER_MODES, TimingOptions
 from weldopt.taskfile.options import built, read_branch, read_process
 
 __all__ = ["WrittenSeam", "read_seam", "seam_timing", "SPEED_KEYS"]

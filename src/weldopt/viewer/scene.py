@@ -11,7 +11,7 @@ Frames a :class:`Visual` can be attached to:
   same names as the body frames of :attr:`weldopt.Robot.model`;
 - ``"workpiece"``: frame 0 translated by ``offset(t) * normal``, the plate's motion along its
   normal (:class:`weldopt.core.workpiece.PlaneMotion`); the plate and the seam ride on it;
-- ``"cell"``: the world of a job's cell (:class:`weldopt.planning.cell.Cell`); frame 0 sits in
+- ``"cell"``: the world of a job's cell (:class:`weldopt.planning.cell.bodies.Cell`); frame 0 sits in
   it at ``T_world_base``. Without a cell it is frame 0.
 
 The cell's bodies (:func:`body_visuals`) are drawn in the world in one obstacle colour; a mesh
@@ -63,7 +63,7 @@ from weldopt.viewer.shapes import (
 if TYPE_CHECKING:
     from weldopt.core.workpiece import Workpiece
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.cell import Cell
+    from weldopt.planning.cell.bodies import Cell
 
 __all__ = [
     "Box",
@@ -511,7 +511,7 @@ def closest_points(
         robot: The robot (its tool gives the torch).
         cell: The cell.
         q: ``(6,)`` joint positions [rad].
-        robot_part: A part of :mod:`weldopt.planning.collision` (``"torch"``, ``"link3"``).
+        robot_part: A part of :mod:`weldopt.planning.cell.collision` (``"torch"``, ``"link3"``).
         body: A body's name, or another robot part's.
 
     Returns:
@@ -522,7 +522,7 @@ def closest_points(
     """
     import pinocchio as pin
 
-    from weldopt.planning.collision import build_collision_model
+    from weldopt.planning.cell.collision import build_collision_model
 
     model = build_collision_model(robot, cell)
     for p in range(len(model.pairs)):

@@ -60,7 +60,7 @@ if TYPE_CHECKING:
     from weldopt.core.trajectory import Trajectory
     from weldopt.core.workpiece import Workpiece
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.cell import Cell
+    from weldopt.planning.cell.bodies import Cell
 
 __all__ = [
     "Viewer",

@@ -1,8 +1,8 @@
 """The time law: jerk-limited ruckig profiles on a path parameter, and joint moves.
 
-The time law ``s(t)`` of a :class:`~weldopt.planning.joint_path.JointPath` is one
+The time law ``s(t)`` of a :class:`~weldopt.planning.timing.joint_path.JointPath` is one
 state-to-state ruckig calculation (1 degree of freedom, from rest at the path's start to rest at
-its end, within the bounds of :func:`weldopt.planning.path_bounds.path_bounds`): a jerk-limited
+its end, within the bounds of :func:`weldopt.planning.timing.path_bounds.path_bounds`): a jerk-limited
 ramp up, the cruise speed exactly, a jerk-limited ramp down (:func:`time_path`). A
 synchronised 6-DOF ruckig move (joint velocity, acceleration, jerk and position limits) goes
 between two configurations at rest (:func:`joint_move`).
@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from weldopt.errors import Infeasible, SolverFailed
-from weldopt.planning.joint_path import JointPath
-from weldopt.planning.path_bounds import PathBounds, SpeedLimit, path_bounds, speed_limit
+from weldopt.planning.timing.joint_path import JointPath
+from weldopt.planning.timing.path_bounds import PathBounds, SpeedLimit, path_bounds, speed_limit
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import JointLimits
@@ -304,8 +304,8 @@ def time_path(
         grid: When given, the duration is stretched (ruckig ``minimum_duration``) to a whole
             number of ``grid`` steps [s]; the cruise speed is then slightly lower.
         what: How to call the speed in error messages.
-        limit: The path's :func:`~weldopt.planning.path_bounds.speed_limit` against ``limits``,
-            when the caller has it (e.g. from :func:`weldopt.planning.travel_speed.check_travel_speed`).
+        limit: The path's :func:`~weldopt.planning.timing.path_bounds.speed_limit` against ``limits``,
+            when the caller has it (e.g. from :func:`weldopt.planning.seam.travel_speed.check_travel_speed`).
 
     Returns:
         The time law.

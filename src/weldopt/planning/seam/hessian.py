@@ -1,6 +1,6 @@
 """The seam NLP's Hessian of the Lagrangian, assembled from its block-tridiagonal structure.
 
-:func:`weldopt.planning.seam_nlp.build_seam_nlp` hands it to IPOPT instead of CasADi's second
+:func:`weldopt.planning.seam.nlp.build_seam_nlp` hands it to IPOPT instead of CasADi's second
 derivatives of the mapped MX graph (``tests/test_plan.py`` checks it against those to 1e-9).
 """
 

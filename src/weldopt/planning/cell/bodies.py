@@ -9,7 +9,7 @@ plans exactly as before).
 
 Bodies are plain data (no coal objects): a box (full side lengths ``size``), a cylinder (axis
 along the body's local z, ``radius``, ``length``), a sphere (``radius``) or a triangle mesh
-(``vertices``, ``faces`` in the body frame, already scaled). :mod:`weldopt.planning.collision`
+(``vertices``, ``faces`` in the body frame, already scaled). :mod:`weldopt.planning.cell.collision`
 turns them into coal geometry.
 """
 

@@ -1,8 +1,8 @@
 """The whole timed weld: approach, arc strike, seam at the travel speed, crater fill, retract.
 
-:func:`time_parametrize` times the seam pieces (:mod:`weldopt.planning.travel_speed`,
-:mod:`weldopt.planning.time_law`), the approach and retract lines
-(:mod:`weldopt.planning.lines`) and the joint moves from and to home, lays them on one
+:func:`time_parametrize` times the seam pieces (:mod:`weldopt.planning.seam.travel_speed`,
+:mod:`weldopt.planning.timing.time_law`), the approach and retract lines
+(:mod:`weldopt.planning.timing.lines`) and the joint moves from and to home, lays them on one
 timeline and samples it. At a polyline corner the torch stops (``timing.corners = "stop"``):
 each piece between corners is timed like a whole seam. The arc strikes at rest on the seam
 start (arc on from that instant), an optional ``dwell_start`` follows, and an optional
@@ -11,7 +11,7 @@ must stay on the torch side of the workpiece plane during the approach and the r
 (checked on every sample, :func:`weldopt.core.workpiece.torch_side_violations`).
 
 Everything is sampled on ``t_k = k dt``, every rest starting on that grid
-(:mod:`weldopt.planning.segments`).
+(:mod:`weldopt.planning.timing.segments`).
 """
 
 from __future__ import annotations
@@ -25,24 +25,24 @@ import numpy as np
 
 from weldopt.core.workpiece import torch_side_violations
 from weldopt.errors import Infeasible, InputError
-from weldopt.planning.lines import MIN_STANDOFF, line_path
-from weldopt.planning.path_bounds import SpeedLimit
-from weldopt.planning.segments import SegmentTiming, build_timeline, sample_timeline
-from weldopt.planning.time_law import PathTimeLaw, joint_move, time_path
-from weldopt.planning.travel_speed import (
+from weldopt.planning.seam.travel_speed import (
     TravelSpeed,
     held_speed,
     seam_travel_speed,
     with_held_speed,
     with_margin,
 )
+from weldopt.planning.timing.lines import MIN_STANDOFF, line_path
+from weldopt.planning.timing.path_bounds import SpeedLimit
+from weldopt.planning.timing.segments import SegmentTiming, build_timeline, sample_timeline
+from weldopt.planning.timing.time_law import PathTimeLaw, joint_move, time_path
 
 if TYPE_CHECKING:
     from weldopt.core.seam import Seam
     from weldopt.core.trajectory import Trajectory
     from weldopt.core.workpiece import Workpiece
     from weldopt.kinematics.robot import JointLimits, Robot
-    from weldopt.planning.seam_nlp import PathResult
+    from weldopt.planning.seam.nlp import PathResult
 
 __all__ = ["TimingOptions", "SegmentTiming", "TimedPlan", "time_parametrize", "seam_travel_speed"]
 
@@ -260,7 +260,7 @@ def time_parametrize(
         short_seam: ``"error"`` (default, what ``weldopt plan`` does): a seam piece whose ramps
             up to the travel speed and down from it do not fit in it raises
             :class:`~weldopt.errors.Infeasible` naming the piece and the highest speed it can
-            hold (:func:`~weldopt.planning.time_law.holdable_speed`); ``"slow"``: the piece is
+            hold (:func:`~weldopt.planning.timing.time_law.holdable_speed`); ``"slow"``: the piece is
             run at the lower peak speed ruckig reaches (:attr:`SegmentTiming.cruise_reached`).
 
     Returns:
@@ -272,14 +272,14 @@ def time_parametrize(
             ``joint``, ``sample`` and ``feasible`` carry them), the travel speed cannot be held
             on a piece (``short_seam="error"``; ``feasible`` is the highest speed every piece
             holds), a speed is so low that a motion would last more than
-            :data:`~weldopt.planning.time_law.RUCKIG_MAX_DURATION`, the whole motion needs more
+            :data:`~weldopt.planning.timing.time_law.RUCKIG_MAX_DURATION`, the whole motion needs more
             than :data:`weldopt.ceilings.MAX_TRAJECTORY_SAMPLES` samples, or the TCP crosses
             the workpiece plane during the approach or the retract (the phase and the time are
             named).
         SolverFailed: ruckig returned an error (its code and meaning are named).
         Unreachable: The straight approach or retract line has no IK solution.
         InputError: Malformed path or options (e.g. ``timing.standoff`` below
-            :data:`~weldopt.planning.lines.MIN_STANDOFF`).
+            :data:`~weldopt.planning.timing.lines.MIN_STANDOFF`).
     """
     t_wall = _time.perf_counter()
     q_path, q_home = _check_inputs(robot, path, options, home, short_seam)

@@ -21,9 +21,9 @@ Locally Optimal, Collision-Free Trajectories with Sequential Convex Optimization
    :data:`MAX_ROUNDS` solves.
 
 The constraints are linear in ``q``, so the NLP's Hessian is unchanged; the slots are built into
-the NLP once (:func:`~weldopt.planning.seam_nlp.build_seam_nlp` ``clearance_slots``) and are
+the NLP once (:func:`~weldopt.planning.seam.nlp.build_seam_nlp` ``clearance_slots``) and are
 inactive when unused. The result is still verified by coal afterwards
-(:func:`~weldopt.planning.collision.check_motion`), which names the sample, the robot part and
+(:func:`~weldopt.planning.cell.collision.check_motion`), which names the sample, the robot part and
 the body when the freedom was not enough.
 """
 
@@ -35,12 +35,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from weldopt.planning.seam_nlp import Linearization, solve_seam_nlp
+from weldopt.planning.seam.nlp import Linearization, solve_seam_nlp
 
 if TYPE_CHECKING:
     from weldopt.core.seam import SeamSamples
-    from weldopt.planning.collision import CollisionModel
-    from weldopt.planning.seam_nlp import OptimizeOptions, PathResult, SeamNLP
+    from weldopt.planning.cell.collision import CollisionModel
+    from weldopt.planning.seam.nlp import OptimizeOptions, PathResult, SeamNLP
 
 __all__ = [
     "ACTIVATION_M",
@@ -117,7 +117,7 @@ def _line_gradients(
         gradients also without ``gradients``).
     """
     from weldopt.errors import WeldoptError
-    from weldopt.planning.lines import line_path
+    from weldopt.planning.timing.lines import line_path
 
     robot = model.robot
     T = robot.fk(q_end, "tcp")

@@ -1,6 +1,6 @@
 """The TCP along a sampled trajectory: its speed, its distance to the seam, its steady weld.
 
-Used by :func:`weldopt.planning.verify.verify_trajectory`, from the sampled positions alone.
+Used by :func:`weldopt.planning.checks.verify.verify_trajectory`, from the sampled positions alone.
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
 """The seam NLP's constraint Jacobian, assembled from its block structure.
 
-:func:`weldopt.planning.seam_nlp.build_seam_nlp` hands it to IPOPT (``nlpsol``'s ``jac_g``)
+:func:`weldopt.planning.seam.nlp.build_seam_nlp` hands it to IPOPT (``nlpsol``'s ``jac_g``)
 instead of CasADi's Jacobian of the mapped MX graph, which seeds the mapped sample function
 once per colour of the block-diagonal pattern (six forward sweeps through the FK of every
 sample); here one mapped SX function gives each sample's 6x6 block in a single evaluation,
 3x faster on 201 samples. ``tests/test_plan.py`` checks it against CasADi's own Jacobian.
 
-The rows, as :func:`~weldopt.planning.seam_nlp.build_seam_nlp` orders them: the 6 constraints
+The rows, as :func:`~weldopt.planning.seam.nlp.build_seam_nlp` orders them: the 6 constraints
 of each sample (block ``dg_k/dq_k``), the ``6 (N - 1)`` joint increments ``q_{k+1} - q_k``
 (``+1`` and ``-1``), then ``C`` clearance rows per sample ``c_jk . q_k + σ_jk`` (the row's
 parameters, and ``1`` for its slack).

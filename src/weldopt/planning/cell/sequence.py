@@ -2,7 +2,7 @@
 
 Each seam ``i`` may be run in direction ``d`` (0 as given, 1 reversed when allowed); running it
 starts at configuration ``first[i][d]`` and ends at ``last[i][d]``. The cost of an air move is
-its duration (:func:`weldopt.planning.time_law.joint_move`, the straight jerk-limited move;
+its duration (:func:`weldopt.planning.timing.time_law.joint_move`, the straight jerk-limited move;
 detours are not known yet when the order is chosen). The tour starts and ends at home.
 
 Up to :data:`EXACT_LIMIT` seams the order is exact (Held-Karp dynamic programming over the

@@ -40,7 +40,7 @@ Joint torques
 -------------
 The actuator torque at every sample is the inverse dynamics of the sampled state,
 ``tau_k = M(q_k) qdd_k + C(q_k, qd_k) qd_k + g(q_k)`` (Pinocchio's RNEA through
-:func:`weldopt.planning.torques.joint_torques`), with the robot file's gravity and link inertias; the
+:func:`weldopt.planning.checks.torques.joint_torques`), with the robot file's gravity and link inertias; the
 tool's mass is part of the last link's (the bundled ``simsys6`` puts its 1.5 kg torch there: the
 task's ``[tool]`` sets only the TCP frame). The motion is free: the planned TCP touches the plate
 without pressing it, so no contact force enters. ``qd_k`` and ``qdd_k`` are the trajectory's
@@ -61,7 +61,9 @@ import numpy as np
 from weldopt.core.tolerances import LIMIT_SLACK
 from weldopt.core.workpiece import TORCH_SIDE_TOL, torch_side_violations
 from weldopt.errors import InputError
-from weldopt.planning.tcp_path import (
+from weldopt.planning.checks.torques import joint_torques
+from weldopt.planning.checks.verification import Verification, Violation
+from weldopt.planning.timing.tcp_path import (
     STEADY_ACCEL,
     STEADY_BAND,
     STEADY_MIN_RUN,
@@ -71,8 +73,6 @@ from weldopt.planning.tcp_path import (
     steady_mask,
     tcp_speed,
 )
-from weldopt.planning.torques import joint_torques
-from weldopt.planning.verification import Verification, Violation
 
 if TYPE_CHECKING:
     from weldopt.core.seam import SeamSamples
@@ -208,7 +208,7 @@ def verify_trajectory(
             its motion) outside the weld phase, within
             :data:`weldopt.core.workpiece.TORCH_SIDE_TOL`.
         steady: ``(t0, t1)`` windows [s] of the constant-speed weld (e.g.
-            :attr:`weldopt.planning.timeline.TimedPlan.cruise_windows`); default: detected from the TCP
+            :attr:`weldopt.planning.seam.timeline.TimedPlan.cruise_windows`); default: detected from the TCP
             speed (:data:`STEADY_ACCEL`, :data:`STEADY_MIN_RUN`).
         rtol: Relative tolerance on the limit ratios (:data:`SAMPLING_RTOL`).
         speed_rtol: Accepted relative TCP speed error (:data:`SPEED_RTOL`).
@@ -217,7 +217,7 @@ def verify_trajectory(
         torques: Check the joint torques (inverse dynamics of every sample, with gravity and
             the link and tool inertias) against the effort limits (module docstring).
         tcp: ``(K, 4, 4)`` the poses of ``trajectory.q`` (``frame``'s, by either FK) when the
-            caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`); default: computed.
+            caller has them already (:attr:`weldopt.planning.seam.timeline.TimedPlan.tcp`); default: computed.
 
     Returns:
         The verification (``.ok``, ``.violations``, ratios and errors).
@@ -513,7 +513,7 @@ def _torques(
     rtol: float,
     violations: list[Violation],
 ) -> dict[str, np.ndarray]:
-    """Peak joint torques against the effort limits (:func:`weldopt.planning.torques.joint_torques`)."""
+    """Peak joint torques against the effort limits (:func:`weldopt.planning.checks.torques.joint_torques`)."""
     idyn = joint_torques(robot, trajectory)
     peak = idyn.peak_sample
     peak_torque = np.abs(idyn.tau[peak, np.arange(robot.nq)])

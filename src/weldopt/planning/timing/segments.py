@@ -19,8 +19,8 @@ import numpy as np
 from weldopt.ceilings import MAX_TRAJECTORY_SAMPLES
 from weldopt.core.trajectory import Trajectory
 from weldopt.errors import Infeasible
-from weldopt.planning.path_bounds import PathBounds
-from weldopt.planning.time_law import PathTimeLaw, round_sig
+from weldopt.planning.timing.path_bounds import PathBounds
+from weldopt.planning.timing.time_law import PathTimeLaw, round_sig
 
 __all__ = ["SegmentTiming", "Piece", "hold_piece", "law_piece", "build_timeline", "sample_timeline"]
 

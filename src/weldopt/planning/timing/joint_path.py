@@ -4,7 +4,7 @@ The planned joint path along the seam (``s`` the arc length [m]) and the approac
 lines are interpolated by a C2 cubic spline (SciPy's ``CubicSpline``, not-a-knot ends). On each
 interval ``q`` is cubic, so ``q''`` is linear, ``q'''`` constant, and ``q'`` quadratic, whose
 maximum is at an end or at its vertex: the suprema of ``|q'|, |q''|, |q'''|`` per interval are
-exact (:meth:`JointPath.interval_sups`), and :mod:`weldopt.planning.path_bounds` turns them into
+exact (:meth:`JointPath.interval_sups`), and :mod:`weldopt.planning.timing.path_bounds` turns them into
 bounds on the time law.
 """
 

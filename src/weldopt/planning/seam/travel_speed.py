@@ -1,7 +1,7 @@
 """The travel speed along the seam: split at the corners, checked once, carried on.
 
 The seam is split at its polyline corners (:func:`seam_pieces`: the torch stops at each one,
-``timing.corners = "stop"``), each piece becomes a :class:`~weldopt.planning.joint_path.JointPath`
+``timing.corners = "stop"``), each piece becomes a :class:`~weldopt.planning.timing.joint_path.JointPath`
 and the travel speed is checked against the highest constant speed of every piece
 (:func:`check_travel_speed`). The result, a :class:`TravelSpeed` (the speed, the pieces and
 their speed limits), is what the time law then uses, so the check is not repeated.
@@ -17,14 +17,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from weldopt.errors import Infeasible
-from weldopt.planning.joint_path import JointPath
-from weldopt.planning.path_bounds import SpeedLimit, infeasible_speed, speed_limit
-from weldopt.planning.time_law import holdable_speed
+from weldopt.planning.timing.joint_path import JointPath
+from weldopt.planning.timing.path_bounds import SpeedLimit, infeasible_speed, speed_limit
+from weldopt.planning.timing.time_law import holdable_speed
 
 if TYPE_CHECKING:
     from weldopt.core.seam import Seam, SeamSamples
     from weldopt.kinematics.robot import JointLimits, Robot
-    from weldopt.planning.seam_nlp import PathResult
+    from weldopt.planning.seam.nlp import PathResult
 
 __all__ = [
     "CORNER_ANGLE_TOL",
@@ -125,7 +125,7 @@ def check_travel_speed(
     """Check that a constant travel speed along a seam path respects every joint limit.
 
     The seam is split at its corners (:func:`seam_pieces`); on each piece the highest constant
-    speed is :func:`~weldopt.planning.path_bounds.speed_limit`'s (joint velocity, and
+    speed is :func:`~weldopt.planning.timing.path_bounds.speed_limit`'s (joint velocity, and
     acceleration and jerk at constant speed).
 
     Args:
@@ -169,7 +169,7 @@ def check_travel_speed(
 def held_speed(paths: Sequence[JointPath], limits: JointLimits) -> float:
     """The highest speed every path holds.
 
-    :func:`~weldopt.planning.time_law.holdable_speed` against the limits less
+    :func:`~weldopt.planning.timing.time_law.holdable_speed` against the limits less
     :data:`LIMIT_MARGIN`, as the law plans.
     """
     lim = with_margin(limits)
@@ -192,9 +192,9 @@ def seam_travel_speed(
 ) -> TravelSpeed:
     """Check the travel speed on a solved seam path, against the limits the time law plans with.
 
-    :func:`~weldopt.planning.travel_speed.check_travel_speed` on ``path`` against the robot's
-    limits less :data:`~weldopt.planning.travel_speed.LIMIT_MARGIN`: its result is what
-    :func:`weldopt.planning.timeline.time_parametrize` uses (pass it as ``speed``; it is not checked again).
+    :func:`~weldopt.planning.seam.travel_speed.check_travel_speed` on ``path`` against the robot's
+    limits less :data:`~weldopt.planning.seam.travel_speed.LIMIT_MARGIN`: its result is what
+    :func:`weldopt.planning.seam.timeline.time_parametrize` uses (pass it as ``speed``; it is not checked again).
 
     Args:
         robot: The robot.

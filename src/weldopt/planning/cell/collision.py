@@ -42,7 +42,7 @@ from weldopt.kinematics.mdh import mdh_transform
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import Robot
-    from weldopt.planning.cell import Body, Cell
+    from weldopt.planning.cell.bodies import Body, Cell
 
 __all__ = [
     "LINK_RADIUS",

@@ -12,21 +12,21 @@ import numpy as np
 
 from weldopt._io import write_csv, write_json
 from weldopt.errors import InputError
-from weldopt.outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, TRAJECTORY_CSV
-from weldopt.plan_files import TRAJECTORY_DEG_CSV
-from weldopt.plan_folder import PlanFolder, open_plan_folder
-from weldopt.plan_manifest import Provenance
-from weldopt.planning.seam_plan import SeamPlan, plan_seam
+from weldopt.planning.seam.plan import SeamPlan, plan_seam
+from weldopt.runs.files import TRAJECTORY_DEG_CSV
+from weldopt.runs.folder import PlanFolder, open_plan_folder
+from weldopt.runs.manifest import Provenance
+from weldopt.runs.outputs import PATH_CSV, PLAN_PLOTS, REPORT_JSON, TRAJECTORY_CSV
 from weldopt.taskfile import Task
 
 if TYPE_CHECKING:
     from weldopt.core.seam import SeamSamples
     from weldopt.core.trajectory import Trajectory
+    from weldopt.planning.checks.verification import Verification
     from weldopt.planning.job import JobPlan
     from weldopt.planning.plan import PlanResult, SeamResult
-    from weldopt.planning.seam_nlp import SeamNLP
-    from weldopt.planning.timeline import TimedPlan
-    from weldopt.planning.verification import Verification
+    from weldopt.planning.seam.nlp import SeamNLP
+    from weldopt.planning.seam.timeline import TimedPlan
 
 __all__ = ["PlanOutcome", "plan_task", "plan_task_seam", "run_plan", "PLAN_FILES"]
 
@@ -44,7 +44,7 @@ class PlanOutcome:
     Attributes:
         result: The typed plan result: every seam's stages, the trajectory, the job's joining.
         report: The content of ``report.json``, generated from ``result``
-            (:func:`weldopt.plan_report.plan_report`); what reads a plan in memory reads
+            (:func:`weldopt.runs.report.plan_report`); what reads a plan in memory reads
             ``result``.
         files: The files written (empty from :func:`plan_task`).
     """
@@ -106,7 +106,7 @@ def plan_task(
         all_branches: Solve every usable branch of each seam and keep its best.
         on_stage: Called with a short description as each stage starts (progress display).
         problem: A built seam NLP to reuse for a seam without a cell
-            (:func:`weldopt.planning.seam_plan.plan_seam`'s ``problem``; rebuilt when its sample
+            (:func:`weldopt.planning.seam.plan.plan_seam`'s ``problem``; rebuilt when its sample
             count or formulation does not fit).
         nlp: ``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples (a
             cache, as a study's workers keep), for every seam.
@@ -121,8 +121,8 @@ def plan_task(
             for a seam carries ``.seam``, the seam's name.
     """
     from weldopt._interrupts import interrupts_kept
-    from weldopt.plan_report import plan_report
     from weldopt.planning.plan import plan_seams
+    from weldopt.runs.report import plan_report
 
     # native code (CasADi building or solving the NLP, ruckig, coal) may swallow a Ctrl-C;
     # one seen anywhere in the stages is raised when they return, before anything is written
@@ -151,7 +151,7 @@ def plan_task_seam(
     all_branches: bool = False,
     problem: SeamNLP | None = None,
 ) -> SeamPlan:
-    """The first seam's path stage alone (:func:`weldopt.planning.seam_plan.plan_seam`), no cell.
+    """The first seam's path stage alone (:func:`weldopt.planning.seam.plan.plan_seam`), no cell.
 
     Maps the task's first seam (its samples, speed, geometry, home and branch), robot,
     ``[optimize]`` and workpiece to the seam stage's typed arguments.
@@ -178,9 +178,9 @@ def _weld_plots(task: Task, result: PlanResult, folder: Path) -> list[str]:
     """
     import math
 
-    from weldopt.plan_files import WELD_PLOTS
-    from weldopt.planning.weld_checks import weld_series
+    from weldopt.planning.checks.weld_checks import weld_series
     from weldopt.plots import plot_torch_angles, plot_weave
+    from weldopt.runs.files import WELD_PLOTS
 
     angles, weaves = [], []
     for r in result.seams:
@@ -214,12 +214,12 @@ def run_plan(
 
     The stages are :func:`plan_task`'s. The files are written into a staging folder
     ``out_dir/.weldopt-tmp-*`` and replace the folder's previous plan in one step
-    (:meth:`weldopt.plan_folder.PlanFolder.commit`) only when every stage succeeds; the previous
+    (:meth:`weldopt.runs.folder.PlanFolder.commit`) only when every stage succeeds; the previous
     plan's other outputs (its simulation, its PNGs) go in that same step. On any failure,
     Ctrl-C included, the previous plan in ``out_dir`` stays exactly as it was (or, when there
     was none, nothing is left there) and the error is re-raised. The folder is locked for the
     whole run; files with weldopt's names that weldopt did not write make it refuse the folder
-    before anything is done (see :func:`weldopt.plan_folder.open_plan_folder`).
+    before anything is done (see :func:`weldopt.runs.folder.open_plan_folder`).
 
     The task and robot files are read again when planning starts, copied into the folder and
     their SHA-256 recorded, so that ``view`` and ``simulate`` use them as planned; a plan
@@ -228,7 +228,7 @@ def run_plan(
     Args:
         task: The task.
         out_dir: Output folder (created), or a folder already opened by
-            :func:`~weldopt.plan_folder.open_plan_folder` (its lock is then the caller's).
+            :func:`~weldopt.runs.folder.open_plan_folder` (its lock is then the caller's).
         branch: Force an IK branch (label).
         all_branches: Solve every usable branch and keep the best.
         plot: Also write the PNG plots into ``out_dir``.

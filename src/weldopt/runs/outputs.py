@@ -1,7 +1,7 @@
 """The output folder of ``weldopt plan`` and how later commands read it back.
 
 ``weldopt plan TASK --out DIR`` writes, all or nothing, replacing the previous plan only when it
-succeeds (:mod:`weldopt.plan_folder`: manifest, lock, staging):
+succeeds (:mod:`weldopt.runs.folder`: manifest, lock, staging):
 
 - ``DIR/path.csv`` — ``s,q1..q6``: the joint path along the seam (s [m], q [rad]);
 - ``DIR/trajectory.csv`` — ``t,q1..q6,...``: the timed trajectory (:mod:`weldopt.core.trajectory`);
@@ -10,7 +10,7 @@ succeeds (:mod:`weldopt.plan_folder`: manifest, lock, staging):
 - hidden: ``.weldopt-manifest.json`` (the files weldopt wrote, with their SHA-256, and the
   task and robot files planned from), ``.weldopt-task.toml`` and ``.weldopt-robot.toml``
   (copies of those files as planned) and ``.weldopt-lock``;
-- ``DIR/export/`` — ``weldopt export``'s files (:mod:`weldopt.export_run`), listed in the same
+- ``DIR/export/`` — ``weldopt export``'s files (:mod:`weldopt.runs.export`), listed in the same
   manifest as ``export/<file>``.
 
 Readers trust only what the manifest records: a file that differs from it, or a task or robot
@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from weldopt.errors import InputError
-from weldopt.plan_files import (
+from weldopt.runs.files import (
     PATH_CSV,
     PLAN_PLOTS,
     REPORT_JSON,
@@ -70,7 +70,7 @@ def has_plan(folder: str | Path) -> bool:
 
     The files themselves are checked by :func:`load_plan_dir`.
     """
-    from weldopt.plan_manifest import read_manifest
+    from weldopt.runs.manifest import read_manifest
 
     try:
         m = read_manifest(folder)
@@ -91,7 +91,7 @@ def load_plan_dir(folder: str | Path) -> PlanDir:
             files differ from its manifest; or its task or robot file is gone or was edited.
     """
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_manifest import MANIFEST, check_sources, read_manifest, verify_files
+    from weldopt.runs.manifest import MANIFEST, check_sources, read_manifest, verify_files
     from weldopt.taskfile import load_task
 
     folder = Path(folder)
@@ -166,7 +166,7 @@ def load_simulated_motion(folder: str | Path, planned: Any) -> Any:
 
     from weldopt._io import read_csv
     from weldopt.core.trajectory import Trajectory
-    from weldopt.plan_manifest import read_manifest, verify_files
+    from weldopt.runs.manifest import read_manifest, verify_files
 
     path = Path(folder) / SIMULATION_CSV
     manifest = read_manifest(folder)

@@ -2,10 +2,10 @@
 
 :func:`export_plan_folder` (``weldopt export DIR``) and :func:`export_into` (``weldopt plan
 --export``, in the folder the plan was just committed to) read the plan back
-(:func:`~weldopt.outputs.load_plan_dir`: every file its manifest lists verified), write the
+(:func:`~weldopt.runs.outputs.load_plan_dir`: every file its manifest lists verified), write the
 targets' files (:func:`~weldopt.export.write.write_export`) into the plan folder's staging
 folder ``DIR/.weldopt-tmp-*/export/`` and commit them with
-:meth:`~weldopt.plan_folder.PlanFolder.commit`, under the folder's lock: the export's files are
+:meth:`~weldopt.runs.folder.PlanFolder.commit`, under the folder's lock: the export's files are
 listed in the plan folder's manifest as ``export/<file>``, like the plan's own.
 
 ``--to X`` replaces only target X's files (:data:`~weldopt.export.write.TARGET_FILES`): the other
@@ -25,16 +25,16 @@ from weldopt._io import output_error
 from weldopt.errors import InputError
 from weldopt.export.program import WeldSpec
 from weldopt.export.write import TARGET_FILES, ExportResult, write_export
-from weldopt.outputs import has_plan, load_plan_dir
-from weldopt.plan_files import EXPORT_DIR
-from weldopt.plan_folder import (
+from weldopt.runs.files import EXPORT_DIR
+from weldopt.runs.folder import (
     PlanFolder,
     export_entries,
     foreign_error,
     foreign_files,
     open_plan_folder,
 )
-from weldopt.plan_manifest import export_file
+from weldopt.runs.manifest import export_file
+from weldopt.runs.outputs import has_plan, load_plan_dir
 
 __all__ = ["ExportRun", "EXPORT_ADVICE", "weld_specs", "export_into", "export_plan_folder"]
 
@@ -81,7 +81,7 @@ def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) 
     """Export the plan of an opened (locked) plan folder into its ``export/``, in one commit.
 
     Args:
-        folder: From :func:`~weldopt.plan_folder.open_plan_folder`, holding a plan.
+        folder: From :func:`~weldopt.runs.folder.open_plan_folder`, holding a plan.
         targets: Among :data:`~weldopt.export.write.TARGETS`; only their files are replaced.
         tolerance: Position tolerance of the controller's interpolation [m].
 

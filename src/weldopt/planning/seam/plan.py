@@ -13,9 +13,9 @@ import numpy as np
 from weldopt.core.seam import SeamSamples
 from weldopt.errors import Infeasible, InputError, SolverFailed, Unreachable
 from weldopt.kinematics.ik_closed_form import BRANCHES
-from weldopt.planning.branches import BranchReport, seed_branches
-from weldopt.planning.seam_clearance import SeamClearance, clearance_slots, keep_clearance
-from weldopt.planning.seam_nlp import (
+from weldopt.planning.seam.branches import BranchReport, seed_branches
+from weldopt.planning.seam.clearance import SeamClearance, clearance_slots, keep_clearance
+from weldopt.planning.seam.nlp import (
     EULER_SWITCH_COS,
     OptimizeOptions,
     PathResult,
@@ -23,7 +23,7 @@ from weldopt.planning.seam_nlp import (
     build_seam_nlp,
     solve_seam_nlp,
 )
-from weldopt.planning.travel_speed import TravelSpeed, check_travel_speed, seam_travel_speed
+from weldopt.planning.seam.travel_speed import TravelSpeed, check_travel_speed, seam_travel_speed
 
 if TYPE_CHECKING:
     from weldopt.core.seam import Seam
@@ -64,8 +64,8 @@ class SeamPlan:
         candidates: Every solved branch (one entry unless ``all_branches``), the chosen included.
         samples: The seam samples.
         travel: The travel speed checked on the chosen path against the limits the time law
-            plans with (:func:`weldopt.planning.travel_speed.seam_travel_speed`); pass it to
-            :func:`weldopt.planning.timeline.time_parametrize` as its ``speed``.
+            plans with (:func:`weldopt.planning.seam.travel_speed.seam_travel_speed`); pass it to
+            :func:`weldopt.planning.seam.timeline.time_parametrize` as its ``speed``.
     """
 
     path: PathResult
@@ -194,7 +194,7 @@ def plan_seam(
     """Plan the joint path along a seam.
 
     The closed-form IK branches are followed along the samples
-    (:func:`weldopt.planning.branches.seed_branches`); the NLP is solved from the chosen usable
+    (:func:`weldopt.planning.seam.branches.seed_branches`); the NLP is solved from the chosen usable
     branch (``branch``, else ``options.branch``, else the best one by
     :meth:`BranchReport.best`), or from every usable branch with ``all_branches`` (the best verified result by
     :func:`rank_key`: the larger joint-limit margin in 5 % buckets up to 15 %, then the lower
@@ -217,7 +217,7 @@ def plan_seam(
         clearance: The cell's collision model and the lines' stand-off: in ``tool_axis`` mode
             the path (and its approach and retract) then keeps the margin from every body by
             its free roll and angle windows
-            (:func:`weldopt.planning.seam_clearance.keep_clearance`); either way the caller
+            (:func:`weldopt.planning.seam.clearance.keep_clearance`); either way the caller
             proves the result with coal.
 
     Returns:

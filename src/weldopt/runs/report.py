@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from weldopt.core.trajectory import Phase
 
 if TYPE_CHECKING:
-    from weldopt.planning.collision import Clearance
+    from weldopt.planning.cell.collision import Clearance
     from weldopt.planning.plan import PlanResult, SeamResult
     from weldopt.taskfile import Task
 

@@ -1,15 +1,15 @@
 """Air moves between seams: the jerk-limited joint move when it is clear, else an OMPL detour.
 
 :func:`air_move` first tries the synchronised ruckig joint move
-(:func:`weldopt.planning.time_law.joint_move`), sampled on the grid and proven collision-free
-(:func:`weldopt.planning.collision.check_motion`). When it is not, a joint path is planned with
+(:func:`weldopt.planning.timing.time_law.joint_move`), sampled on the grid and proven collision-free
+(:func:`weldopt.planning.cell.collision.check_motion`). When it is not, a joint path is planned with
 OMPL (RRTConnect in the 6-D joint box, validity by coal distances at least the margin plus
 :data:`DETOUR_INFLATION` — or less, down to the margin, when the move's start or end is itself
 closer than that —, seeded with :data:`SEED` so that a plan is reproducible), simplified and
 shortcut, densified to straight joint-space pieces of at most :data:`DENSIFY_STEPS`, fitted by the
-project's spline (:class:`~weldopt.planning.joint_path.JointPath`, parameter: the joint-space arc
+project's spline (:class:`~weldopt.planning.timing.joint_path.JointPath`, parameter: the joint-space arc
 length [rad]) and timed rest to rest by the jerk-limited path time law
-(:func:`~weldopt.planning.time_law.time_path`); then it is sampled and proven again.
+(:func:`~weldopt.planning.timing.time_law.time_path`); then it is sampled and proven again.
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from weldopt.errors import Infeasible
-from weldopt.planning.collision import CollisionFound, check_motion
-from weldopt.planning.joint_path import JointPath
-from weldopt.planning.time_law import joint_move, time_path
+from weldopt.planning.cell.collision import CollisionFound, check_motion
+from weldopt.planning.timing.joint_path import JointPath
+from weldopt.planning.timing.time_law import joint_move, time_path
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import JointLimits
-    from weldopt.planning.collision import CollisionModel
+    from weldopt.planning.cell.collision import CollisionModel
 
 __all__ = ["AirMove", "air_move", "SEED", "TIME_BUDGET_S", "DETOUR_INFLATION", "DENSIFY_STEPS"]
 

@@ -1,7 +1,7 @@
 """Bounds on the path parameter that keep every joint within its limits.
 
 With ``v = ds/dt``, ``a = d2s/dt2``, ``j = d3s/dt3`` the joint derivatives along a
-:class:`~weldopt.planning.joint_path.JointPath` are::
+:class:`~weldopt.planning.timing.joint_path.JointPath` are::
 
     qd   = q'(s) v
     qdd  = q'(s) a + q''(s) v^2
@@ -30,7 +30,7 @@ piece; then over the stretches of length ``r = V T_ramp / 2`` (the distance one 
 both ends of the piece, repeatedly, as long as the new, faster ramps still fit in the stretch
 their suprema came from, so each step stays conservative (:func:`path_bounds`); the ruckig
 profile is checked to keep every accelerating phase within ``r`` of an end
-(:func:`weldopt.planning.time_law.time_path`). The bounds are conservative (suprema, triangle
+(:func:`weldopt.planning.timing.time_law.time_path`). The bounds are conservative (suprema, triangle
 inequality) and exact for the spline that is then sampled: the trajectory's joint velocity,
 acceleration and jerk are within the limits everywhere, not only at the samples. At a speed so
 close to the highest feasible one that less than 1e-6 of the acceleration budget is left for the
@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from weldopt.errors import Infeasible, InputError
-from weldopt.planning.joint_path import JointPath
+from weldopt.planning.timing.joint_path import JointPath
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import JointLimits

@@ -5,7 +5,7 @@
 size and SHA-256, and the task and robot files the plan was made from (path and SHA-256, and the
 name of their copy in the folder, :data:`TASK_COPY`, :data:`ROBOT_COPY`). This module reads and
 checks it (:func:`read_manifest`, :func:`verify_files`, :func:`check_sources`) and records the
-sources (:class:`Provenance`); :mod:`weldopt.plan_folder` writes it, last and atomically, when it
+sources (:class:`Provenance`); :mod:`weldopt.runs.folder` writes it, last and atomically, when it
 commits new files.
 """
 
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from weldopt.errors import InputError
-from weldopt.plan_files import (
+from weldopt.runs.files import (
     EXPORT_DIR,
     PATH_CSV,
     PLAN_PLOTS,

@@ -1,13 +1,13 @@
 """Plan folders: what weldopt owns in them, one writer at a time, and atomic replacement.
 
-A plan folder holds weldopt's visible files (:mod:`weldopt.outputs`), the export's files in
+A plan folder holds weldopt's visible files (:mod:`weldopt.runs.outputs`), the export's files in
 ``DIR/export/`` (``weldopt export``), and hidden ones:
 
 - ``.weldopt-manifest.json`` — the list of the files weldopt wrote there (the export's too, as
   ``export/<file>``), each with its size and SHA-256, and the task and robot files the plan was
-  made from (:mod:`weldopt.plan_manifest`). It is written last, atomically: it defines which
+  made from (:mod:`weldopt.runs.manifest`). It is written last, atomically: it defines which
   files are the plan and its export. A file with one of weldopt's names
-  (:data:`~weldopt.plan_manifest.RESERVED`, or an export file a manifest records) whose content
+  (:data:`~weldopt.runs.manifest.RESERVED`, or an export file a manifest records) whose content
   the manifest does not record is not weldopt's, and weldopt refuses to touch it; to
   ``weldopt export``, so is anything in ``DIR/export/`` that no manifest records
   (:func:`export_entries`).
@@ -22,7 +22,7 @@ the files it replaces are first moved into the staging folder, the new ones rena
 then the manifest; the staging folder (with the old files) is removed last. A failure before
 the manifest's rename puts the old files back. A process killed during the swap (a few renames)
 leaves files that do not match the manifest, which readers detect
-(:func:`~weldopt.plan_manifest.verify_files`), and a staging folder that the next writer removes.
+(:func:`~weldopt.runs.manifest.verify_files`), and a staging folder that the next writer removes.
 
 This module is POSIX-only (``fcntl``).
 """
@@ -40,8 +40,8 @@ from pathlib import Path
 
 from weldopt._io import TMP_PREFIX, output_error, write_json
 from weldopt.errors import InputError, OutputError
-from weldopt.plan_files import EXPORT_DIR, SIMULATION_CSV
-from weldopt.plan_manifest import (
+from weldopt.runs.files import EXPORT_DIR, SIMULATION_CSV
+from weldopt.runs.manifest import (
     MANIFEST,
     RESERVED,
     FileEntry,
@@ -107,7 +107,7 @@ def foreign_files(folder: str | Path, names: Iterable[str] | None = None) -> lis
     Args:
         folder: The plan folder.
         names: Names relative to it; ``None``: every name a writer may replace or remove —
-            :data:`~weldopt.plan_manifest.RESERVED`, and the export files a manifest records.
+            :data:`~weldopt.runs.manifest.RESERVED`, and the export files a manifest records.
     """
     folder = Path(folder)
     owned, manifest_ok = _owned(folder)
@@ -459,7 +459,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
 
     Args:
         path: The folder. It may hold other files than weldopt's: they are left alone.
-        force: Replace files with weldopt's names (:data:`~weldopt.plan_manifest.RESERVED`,
+        force: Replace files with weldopt's names (:data:`~weldopt.runs.manifest.RESERVED`,
             the export files a manifest records) that weldopt did not write.
 
     Yields:

@@ -11,11 +11,13 @@ from weldopt._interrupts import interrupts_kept
 from weldopt.ceilings import MAX_SOLVER_ITERATIONS
 from weldopt.core.seam import SeamSamples
 from weldopt.core.tolerances import LIMIT_SLACK
-from weldopt.planning.seam_hessian import lagrangian_hessian
-from weldopt.planning.seam_jacobian import constraint_jacobian
+from weldopt.planning.seam.hessian import lagrangian_hessian
+from weldopt.planning.seam.jacobian import constraint_jacobian
 
 if TYPE_CHECKING:
     import casadi
+
+from weldopt.planning.seam.options import ORIENTATION_MODES, OptimizeOptions
 
 __all__ = [
     "Linearization",
@@ -119,7 +121,7 @@ class SeamNLP:
         clearance_slots: ``C``: linear clearance constraints per sample
             (:class:`Linearization`), inactive unless a solve passes them.
         jacobian: The constraints and their Jacobian given to IPOPT,
-            ``(x, p) -> (g, jac_g_x)`` (:func:`~weldopt.planning.seam_jacobian.constraint_jacobian`).
+            ``(x, p) -> (g, jac_g_x)`` (:func:`~weldopt.planning.seam.jacobian.constraint_jacobian`).
     """
 
     robot: object
@@ -211,7 +213,7 @@ def build_seam_nlp(
         tol: IPOPT's convergence tolerance, from :data:`MIN_TOL`.
         max_iter: IPOPT's iteration limit, an integer in ``1 ..`` :data:`weldopt.ceilings.MAX_SOLVER_ITERATIONS`.
         clearance_slots: Linear clearance constraints per sample ``C >= 0``
-            (:mod:`weldopt.planning.seam_clearance` fills them).
+            (:mod:`weldopt.planning.seam.clearance` fills them).
 
     Returns:
         The built problem (see :func:`solve_seam_nlp`).
@@ -380,7 +382,7 @@ def solve_seam_nlp(
         seed: ``(N, 6)`` seed path [rad] (a continuous IK branch); the pull term draws toward it.
         speed: Travel speed [m/s]; joint increments are bounded by ``v_max ds / speed``.
         normal: ``(3,)`` plate normal (needed for ``tool_axis``).
-        options: :class:`weldopt.planning.seam_nlp.OptimizeOptions` (weights, windows, tolerances).
+        options: :class:`weldopt.planning.seam.nlp.OptimizeOptions` (weights, windows, tolerances).
         branch: Label of the seed's branch (reported).
         x0: ``(N, 6)`` initial guess (default: the seed; a cold start passes e.g. home repeated).
         clearance: Linear clearance constraints for the problem's ``clearance_slots`` (default:
@@ -547,67 +549,3 @@ def solve_seam_nlp(
         message=message,
         extras=extras,
     )
-
-
-ORIENTATION_MODES = ("fixed", "tool_axis")
-"""The seam NLP's orientation modes (``[optimize] orientation``)."""
-
-
-@dataclass(frozen=True)
-class OptimizeOptions:
-    """The ``[optimize]`` table: the seam NLP.
-
-    Attributes:
-        orientation: ``"fixed"`` (the whole ``R_0_tcp`` held) or ``"tool_axis"`` (only the torch
-            axis ``z_tcp`` held, the roll about it free).
-        branch: ``"auto"`` (best usable branch) or a branch label of :data:`weldopt.kinematics.ik_closed_form.BRANCHES`.
-        smoothness_weight: Weight of the squared joint increments between samples.
-        seed_weight: Weight of the pull towards the seed from the analytic branch.
-        work_angle_window_deg: Half-width of the allowed work-angle window [deg] (``tool_axis``).
-        travel_angle_window_deg: Half-width of the allowed travel-angle window [deg] (``tool_axis``).
-        tol: IPOPT tolerance.
-        max_iter: IPOPT iteration limit.
-        position_tol: Position error accepted after the solve [m].
-        orientation_tol: Orientation error accepted after the solve [rad].
-    """
-
-    orientation: str = "fixed"
-    branch: str = "auto"
-    smoothness_weight: float = 1.0
-    seed_weight: float = 1e-3
-    work_angle_window_deg: float = 0.0
-    travel_angle_window_deg: float = 0.0
-    tol: float = 1e-10
-    max_iter: int = 200
-    position_tol: float = 1e-6
-    orientation_tol: float = 1e-6
-
-    def __post_init__(self) -> None:
-        """The options' range rules (the task reader names the file and field).
-
-        Raises:
-            OptionError: ``orientation`` unknown, ``max_iter`` not an integer in ``1 ..``
-                :data:`~weldopt.ceilings.MAX_SOLVER_ITERATIONS`, angle windows with a fixed
-                orientation or of 45 degrees or more.
-        """
-        from weldopt.errors import OptionError
-
-        if self.orientation not in ORIENTATION_MODES:
-            raise OptionError(
-                "orientation",
-                f"must be one of {', '.join(map(repr, ORIENTATION_MODES))}, got {self.orientation!r}",
-            )
-        m = self.max_iter
-        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
-            raise OptionError("max_iter", f"must be a positive integer, got {m!r}")
-        if m > MAX_SOLVER_ITERATIONS:
-            raise OptionError(
-                "max_iter",
-                f"{m:,} is more than the ceiling of {MAX_SOLVER_ITERATIONS:,} "
-                "(MAX_SOLVER_ITERATIONS); the seam NLP converges in tens of iterations",
-            )
-        windows = (self.work_angle_window_deg, self.travel_angle_window_deg)
-        if self.orientation == "fixed" and any(windows):
-            raise OptionError("orientation", "torch-angle windows need orientation = 'tool_axis'")
-        if max(windows) >= 45.0:
-            raise OptionError("work_angle_window_deg", "angle windows must be below 45 degrees")

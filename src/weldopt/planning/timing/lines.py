@@ -3,7 +3,7 @@
 From home a joint move goes to the stand-off configuration, then the TCP moves straight along
 the torch axis onto the seam start, ``standoff`` [m], with constant orientation; that line is
 solved by continuation from the path's first configuration (so the line ends on it exactly),
-interpolated like the seam (:class:`~weldopt.planning.joint_path.JointPath`) and timed by the
+interpolated like the seam (:class:`~weldopt.planning.timing.joint_path.JointPath`) and timed by the
 same 1-DOF law capped at ``approach_speed``. The retract mirrors it from the seam end
 (:func:`line_path`).
 
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from weldopt.errors import Infeasible, InputError, Unreachable
-from weldopt.planning.joint_path import JointPath
+from weldopt.planning.timing.joint_path import JointPath
 
 if TYPE_CHECKING:
     from weldopt.kinematics.robot import Robot

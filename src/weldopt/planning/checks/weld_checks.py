@@ -21,7 +21,7 @@ import numpy as np
 from weldopt.core.seam import Arc, Seam
 from weldopt.core.torch_angles import angles_of, seam_frame
 from weldopt.errors import InputError
-from weldopt.planning.verification import Violation
+from weldopt.planning.checks.verification import Violation
 
 if TYPE_CHECKING:
     from weldopt.core.blend import BlendCorner
@@ -206,7 +206,7 @@ def verify_weld(
         steady: ``(t0, t1)`` windows [s] of the constant-speed weld.
         frame: The robot frame on the seam.
         tcp: ``(K, 4, 4)`` the poses of ``trajectory.q`` (``frame``'s, by either FK) of every
-            sample when the caller has them already (:attr:`weldopt.planning.timeline.TimedPlan.tcp`);
+            sample when the caller has them already (:attr:`weldopt.planning.seam.timeline.TimedPlan.tcp`);
             default: computed for the arc-on samples.
     """
     from weldopt.core.blend import polyline_distance

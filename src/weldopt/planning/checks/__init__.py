@@ -1,0 +1,1 @@
+"""The checks room: a timed trajectory verified (limits, torques, the weld figures)."""

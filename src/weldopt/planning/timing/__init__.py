@@ -1,0 +1,1 @@
+"""The timing room: joint splines, path bounds, ruckig time laws; no seam in it."""

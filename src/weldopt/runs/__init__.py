@@ -1,0 +1,1 @@
+"""A plan run: the stages chained, the plan folder and its files, read back."""
