@@ -243,10 +243,12 @@ def run(args: argparse.Namespace) -> int:
             f"margin {job.margin_m * 1e3:g} mm"
         )
         order = ", ".join(f"{n}{' (reversed)' if rev else ''}" for n, rev in job.order)
-        cyc = outcome.report["job"]
+        from weldopt.runs.report import phase_durations
+
+        d = phase_durations(result)
         out.print(
-            f"job: {order}; cycle {traj.duration:.2f} s (weld {cyc['weld_duration_s']:.2f} s, "
-            f"air {cyc['air_duration_s']:.2f} s)"
+            f"job: {order}; cycle {traj.duration:.2f} s (weld {d['weld']:.2f} s, "
+            f"air {d['air']:.2f} s)"
         )
     for f in outcome.files:
         out.print(f"  wrote {f}")
@@ -265,16 +267,17 @@ def run(args: argparse.Namespace) -> int:
             workpiece=task.workpiece,
             seam_points=task.samples().p,
             zmq_url=args.zmq_url,
-            **({} if spec is None else _job_view(spec, outcome.report)),
+            **({} if spec is None else _job_view(spec, outcome.result)),
         )
     return status
 
 
-def _job_view(job: object, report: dict) -> dict:
-    """The viewer's job keywords: the cell, the reported closest approach, the other seams."""
-    collision = report.get("collision")
+def _job_view(job: object, result: object) -> dict:
+    """The viewer's job keywords: the cell, the closest approach, the other seams."""
+    from weldopt.runs.report import closest_approach
+
     return {
         "cell": job.cell,  # type: ignore[attr-defined]
-        "closest": collision.get("closest") if isinstance(collision, dict) else None,
+        "closest": closest_approach(result),  # type: ignore[arg-type]
         "more_seams": [s.samples().p for s in job.seams[1:]],  # type: ignore[attr-defined]
     }

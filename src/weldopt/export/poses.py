@@ -8,6 +8,7 @@ precision (``repr``), far below 1e-5 mm and 1e-5 deg.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -33,8 +34,46 @@ POSES_HEADER = (
 """The columns of ``poses.csv``."""
 
 
+def branch_text(branch: str | Mapping[str, str]) -> str:
+    """The branch for a program's head: the label, or each seam's (``lower: front-up-flip, ...``)."""
+    if isinstance(branch, str):
+        return branch
+    return ", ".join(f"{k}: {v}" for k, v in branch.items())
+
+
+def row_branches(trajectory: Trajectory, branch: str | Mapping[str, str]) -> np.ndarray:
+    """``(K,)`` the IK branch of each row.
+
+    The plan's branch; in a job, the branch of the seam whose approach, weld and retract the
+    row belongs to (``""`` on the air moves between seams).
+    """
+    K = len(trajectory)
+    if isinstance(branch, str) or trajectory.seam is None:
+        label = branch if isinstance(branch, str) else ", ".join(branch.values())
+        return np.full(K, label, dtype=object)
+    out = np.full(K, "", dtype=object)
+    air = np.asarray(trajectory.phase) == "air"
+    seam = np.asarray(trajectory.seam)
+    k = 0
+    while k < K:  # each maximal stretch off the air moves is one seam's block
+        if air[k]:
+            k += 1
+            continue
+        j = k
+        while j < K and not air[j]:
+            j += 1
+        names = [n for n in np.unique(seam[k:j]) if n]
+        if len(names) == 1:
+            out[k:j] = branch.get(names[0], "")
+        k = j
+    return out
+
+
 def write_poses_csv(
-    path: str | Path, trajectory: Trajectory, T_world_tcp: np.ndarray, branch: str
+    path: str | Path,
+    trajectory: Trajectory,
+    T_world_tcp: np.ndarray,
+    branch: str | Mapping[str, str],
 ) -> Path:
     """Write ``poses.csv`` atomically.
 
@@ -42,7 +81,7 @@ def write_poses_csv(
         path: The file.
         trajectory: The planned trajectory (``K`` samples).
         T_world_tcp: ``(K, 4, 4)`` the TCP of each sample in the world frame.
-        branch: The plan's IK branch label.
+        branch: The plan's IK branch label, or each seam's by name (:func:`row_branches`).
     """
     p = T_world_tcp[:, :3, 3] * 1000.0
     abc = euler_zyx_deg(T_world_tcp[:, :3, :3])
@@ -56,6 +95,6 @@ def write_poses_csv(
         abc[:, 2],
         trajectory.phase,
         trajectory.arc_on.astype(int),
-        np.full(len(trajectory), branch),
+        row_branches(trajectory, branch),
     ]
     return write_csv(path, list(POSES_HEADER), cols)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,7 +70,7 @@ def write_export(
     robot: Robot,
     trajectory: Trajectory,
     *,
-    branch: str,
+    branch: str | Mapping[str, str],
     welds: WeldSpec | Sequence[WeldSpec],
     tolerance: float = 1e-4,
     options: ExportOptions | None = None,
@@ -84,7 +84,9 @@ def write_export(
         targets: A subset of :data:`TARGETS`.
         robot: The plan's robot (with its tool).
         trajectory: The planned trajectory.
-        branch: The plan's IK branch.
+        branch: The plan's IK branch, or each seam's by name (a job: ``poses.csv`` then labels
+            each seam's approach, weld and retract rows with its seam's branch, the air moves
+            with none).
         welds: The seams' travel speeds (and, for a woven seam, its centreline and weave):
             one for a single-seam plan, one per seam of a job.
         tolerance: Position tolerance of the controller's interpolation [m].
@@ -100,7 +102,7 @@ def write_export(
             (:func:`~weldopt.export.program.build_program`).
     """
     from weldopt.export.krl import write_krl
-    from weldopt.export.poses import write_poses_csv
+    from weldopt.export.poses import branch_text, write_poses_csv
     from weldopt.export.rapid import write_rapid
     from weldopt.export.ros import write_trajectory_yaml
 
@@ -111,7 +113,7 @@ def write_export(
     n_moves, n_samples = len(program.weld_moves), program.n_weld_samples
     seams = len(program.weld_runs)
     head = (
-        f"weldopt export: branch {branch}, {seams} seam{'s' if seams > 1 else ''}",
+        f"weldopt export: branch {branch_text(branch)}, {seams} seam{'s' if seams > 1 else ''}",
         f"tolerance {tolerance * 1000:.4f} mm, 0.1 deg: {n_moves} weld moves for "
         f"{n_samples} weld samples",
         *comments,

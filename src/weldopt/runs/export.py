@@ -77,6 +77,18 @@ def weld_specs(task: Any, report: dict[str, Any] | None = None) -> tuple[WeldSpe
     )
 
 
+def plan_branches(task: Any, report: dict[str, Any]) -> str | dict[str, str]:
+    """The plan's IK branch (a single seam), or each seam's by name (a job), as planned.
+
+    Read from the plan folder's ``report.json`` (checked against its manifest), which records
+    the branch each seam's path took.
+    """
+    seams = report.get("seams")
+    if task.job is None or not isinstance(seams, list):
+        return str(report.get("branch", ""))
+    return {str(s.get("name")): str(s.get("branch", "")) for s in seams if isinstance(s, dict)}
+
+
 def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) -> ExportRun:
     """Export the plan of an opened (locked) plan folder into its ``export/``, in one commit.
 
@@ -109,7 +121,7 @@ def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) 
         targets,
         task.robot,
         plan.trajectory,
-        branch=str(plan.report.get("branch", "")),
+        branch=plan_branches(task, plan.report),
         welds=weld_specs(task, plan.report),
         tolerance=tolerance,
         options=task.export,

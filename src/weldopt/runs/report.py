@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from weldopt.planning.plan import PlanResult, SeamResult
     from weldopt.taskfile import Task
 
-__all__ = ["plan_report", "seam_entry"]
+__all__ = ["plan_report", "seam_entry", "closest_approach", "phase_durations"]
 
 
 def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
@@ -36,9 +36,7 @@ def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
             "duration_s": traj.duration,
             "dt_s": traj.dt,
             "n_samples": len(traj),
-            "phase_durations_s": {
-                str(p): float((traj.phase == p).sum()) * traj.dt for p in Phase
-            },
+            "phase_durations_s": phase_durations(result),
             "seams": [r.timed.report() for r in result.seams],
         }
         report["verification"] = {
@@ -184,11 +182,36 @@ def _job_section(result: PlanResult) -> dict[str, Any]:
     }
 
 
+def closest_approach(result: PlanResult) -> dict[str, Any] | None:
+    """The job's closest approach (``report.json``'s ``collision.closest``; the viewer marks it).
+
+    ``None`` for a seam without a cell.
+    """
+    job = result.job
+    if job is None:
+        return None
+    traj = result.trajectory
+    c, k = job.closest
+    return {
+        "robot_part": c.robot_part,
+        "body": c.body,
+        "t_s": float(traj.t[k]),
+        "phase": str(traj.phase[k]),
+        "seam": str(traj.seam[k]) if traj.seam is not None else "",
+    }
+
+
+def phase_durations(result: PlanResult) -> dict[str, float]:
+    """The plan trajectory's time in each phase [s] (``approach``, ``weld``, ``retract``, ``air``)."""
+    traj = result.trajectory
+    return {str(p): float((traj.phase == p).sum()) * traj.dt for p in Phase}
+
+
 def _collision_section(result: PlanResult) -> dict[str, Any]:
     job = result.job
     assert job is not None
     traj = result.trajectory
-    c, k = job.closest
+    c, _ = job.closest
     n_samples = len(traj)
     pairs = job.clearances[0].n_pairs
     return {
@@ -196,13 +219,7 @@ def _collision_section(result: PlanResult) -> dict[str, Any]:
         "margin_m": job.margin_m,
         "min_distance_m": c.min_distance_m,
         "min_proven_distance_m": job.min_proven_m,
-        "closest": {
-            "robot_part": c.robot_part,
-            "body": c.body,
-            "t_s": float(traj.t[k]),
-            "phase": str(traj.phase[k]),
-            "seam": str(traj.seam[k]) if traj.seam is not None else "",
-        },
+        "closest": closest_approach(result),
         "n_samples": n_samples,
         "n_pairs": pairs,
         "pairs": [list(p) for p in job.pair_names],

@@ -16,6 +16,7 @@ turns them into coal geometry.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,7 @@ from weldopt.errors import InputError
 
 __all__ = [
     "BODY_TYPES",
+    "BodyKind",
     "Body",
     "TorchCapsule",
     "Cell",
@@ -34,7 +36,16 @@ __all__ = [
     "pose_from",
 ]
 
-BODY_TYPES = ("box", "cylinder", "sphere", "mesh")
+class BodyKind(StrEnum):
+    """A body's shape (``type`` of an ``[[obstacle]]`` and of a non-plate ``[workpiece]``)."""
+
+    BOX = "box"
+    CYLINDER = "cylinder"
+    SPHERE = "sphere"
+    MESH = "mesh"
+
+
+BODY_TYPES = tuple(k.value for k in BodyKind)
 """The ``type`` values of an ``[[obstacle]]`` (and of a non-plate ``[workpiece]``)."""
 
 

@@ -17,7 +17,7 @@ from weldopt.planning.seam.jacobian import constraint_jacobian
 if TYPE_CHECKING:
     import casadi
 
-from weldopt.planning.seam.options import ORIENTATION_MODES, OptimizeOptions
+from weldopt.planning.seam.options import ORIENTATION_MODES, OptimizeOptions, PathStatus
 
 __all__ = [
     "Linearization",
@@ -490,35 +490,35 @@ def solve_seam_nlp(
     problems = []
     if not stats.get("success", False):
         problems.append(
-            ("solver_failed", f"IPOPT: {ipopt_status}", int(np.argmax(pos_err + rot_err)))
+            (PathStatus.SOLVER_FAILED, f"IPOPT: {ipopt_status}", int(np.argmax(pos_err + rot_err)))
         )
     if pos_err.max() > opt.position_tol:
         k = int(np.argmax(pos_err))
         problems.append(
-            ("tolerance", f"position error {pos_err[k]:.2e} m > {opt.position_tol:.0e} m", k)
+            (PathStatus.TOLERANCE, f"position error {pos_err[k]:.2e} m > {opt.position_tol:.0e} m", k)
         )
     if rot_err.max() > opt.orientation_tol:
         k = int(np.argmax(rot_err))
         problems.append(
             (
-                "tolerance",
+                PathStatus.TOLERANCE,
                 f"orientation error {rot_err[k]:.2e} rad > {opt.orientation_tol:.0e} rad",
                 k,
             )
         )
     if not within.all():
         k = int(np.flatnonzero(~within)[0])
-        problems.append(("limits", "a joint is outside its position limits", k))
+        problems.append((PathStatus.LIMITS, "a joint is outside its position limits", k))
     if inc.size and inc.max() > 1.0 + 1e-6:
         k = int(np.unravel_index(np.argmax(inc), inc.shape)[0]) + 1
         problems.append(
-            ("joint_speed", "a joint increment exceeds its velocity limit at the travel speed", k)
+            (PathStatus.JOINT_SPEED, "a joint increment exceeds its velocity limit at the travel speed", k)
         )
     if problems:
         status, msg, k = problems[0]
         message = f"{msg} at sample {k} (nearest waypoint {samples.nearest_waypoint(k)})"
     else:
-        status, message = "ok", "verified"
+        status, message = PathStatus.OK, "verified"
     span = lim.position_upper - lim.position_lower
 
     def margin(x: np.ndarray) -> float:

@@ -3,12 +3,28 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from weldopt.ceilings import MAX_SOLVER_ITERATIONS
 
-__all__ = ["ORIENTATION_MODES", "OptimizeOptions"]
+__all__ = ["ORIENTATION_MODES", "OptimizeOptions", "PathStatus"]
+
+
+class PathStatus(StrEnum):
+    """A seam path's status (:class:`~weldopt.planning.seam.nlp.PathResult`'s ``status``)."""
+
+    OK = "ok"
+    """The path meets the position and orientation tolerances and the joint limits."""
+    SOLVER_FAILED = "solver_failed"
+    """IPOPT did not report success."""
+    TOLERANCE = "tolerance"
+    """A sample's true position or orientation error is above its tolerance."""
+    LIMITS = "limits"
+    """A joint is outside its position limits."""
+    JOINT_SPEED = "joint_speed"
+    """A joint increment between samples exceeds its velocity limit at the travel speed."""
 
 ORIENTATION_MODES = ("fixed", "tool_axis")
 """The seam NLP's orientation modes (``[optimize] orientation``)."""
