@@ -288,6 +288,7 @@ def _weld_check(
         steady=timed.cruise_windows,
         frame="tcp",
         tcp=timed.tcp,
+        windows=[(w.s0, w.s1) for w in spec.orientation_windows],
     )
 
 

@@ -14,7 +14,13 @@ from enum import StrEnum
 
 import numpy as np
 
-from weldopt.core.blend import BlendCorner, blend_corners
+from weldopt.core.blend import (
+    BlendCorner,
+    OrientationWindow,
+    blend_corners,
+    frame_tangents,
+    orientation_windows,
+)
 from weldopt.core.seam import Arc, Line, Seam, SeamSamples, discretize
 from weldopt.core.torch_angles import TorchAngles
 from weldopt.core.weave import Weave, weave_samples
@@ -104,12 +110,25 @@ class SeamSpec:
             step = min(step, min(c.radius for c in self.blends) * BLEND_MAX_TURN)
         out = discretize(self.seam, self.orientation, step, max_turn=turn)
         if self.torch is not None:
-            R = self.torch.orientations(out.tangent, self.normal)
+            frame = frame_tangents(out.s, out.tangent, self.orientation_windows)
+            R = self.torch.orientations(frame, self.normal)
             R.setflags(write=False)
             out = dataclasses.replace(out, R=R)
         if self.weave is not None:
             out = weave_samples(out, self.weave, self.speed, self.normal)
         return out
+
+    @property
+    def orientation_windows(self) -> tuple[OrientationWindow, ...]:
+        """Where the torch turns around each blended corner (torch angles only; else none).
+
+        Inside a window the torch's seam frame turns smoothly from one leg's direction to the
+        next (:func:`weldopt.core.blend.frame_tangents`): the realised work and travel angles
+        change there by design; outside they are the nominal ones.
+        """
+        if self.torch is None or not self.blends:
+            return ()
+        return orientation_windows(self.seam.length, self.blends, self.timing.orientation_zone)
 
     def run_reversed(self) -> SeamSpec:
         """The same seam welded from its end to its start (angles kept relative to the travel)."""

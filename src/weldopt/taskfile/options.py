@@ -128,6 +128,9 @@ def read_timing(t: Table | None, robot: Robot, process: Table | None = None) -> 
             blend_radius=t.number(
                 "blend_radius", default=None, positive=True, max_abs=MAX_COORDINATE
             ),
+            orientation_zone=t.number(
+                "orientation_zone", default=d.orientation_zone, positive=True
+            ),
             **{
                 k: (process.number(k, default=0.0, nonnegative=True) if process else 0.0)
                 for k in ("preflow", "burnback", "postflow")

@@ -48,6 +48,7 @@ class WrittenSeam:
         weave: The weave, or ``None``.
         corners: The seam's own ``corners``, or ``None`` (the task's).
         blend_radius: The seam's own ``blend_radius`` [m], or ``None`` (the task's).
+        orientation_zone: The seam's own ``orientation_zone`` [m], or ``None`` (the task's).
         branch: The seam's own ``branch``, or ``None``.
         process: The seam's ``[seam.process]`` table, or ``None``.
     """
@@ -64,6 +65,7 @@ class WrittenSeam:
     blend_radius: float | None
     branch: str | None
     process: Table | None
+    orientation_zone: float | None = None
 
 
 def read_seam(t: Table, name: str, hint: Callable[[Seam, np.ndarray | None], str]) -> WrittenSeam:
@@ -107,8 +109,9 @@ def read_seam(t: Table, name: str, hint: Callable[[Seam, np.ndarray | None], str
     )
     branch = read_branch(t)
     process = t.sub("process", default=None)
+    zone = t.number("orientation_zone", positive=True) if t.has("orientation_zone") else None
     out = WrittenSeam(
-        t, name, seam, R, torch, speed, step, weave, corners, radius, branch, process
+        t, name, seam, R, torch, speed, step, weave, corners, radius, branch, process, zone
     )
     t.finish()
     return out
@@ -126,6 +129,9 @@ def seam_timing(w: WrittenSeam, task: TimingOptions) -> TimingOptions:
     timing = task
     if w.process is not None:
         timing = read_process(w.process, timing)
+    if w.orientation_zone is not None:
+        zone = w.orientation_zone
+        timing = built(w.table, lambda: dataclasses.replace(timing, orientation_zone=zone))
     if w.corners is None and w.blend_radius is None:
         return timing
     corners = w.corners or timing.corners

@@ -124,6 +124,10 @@ class WeldCheck:
             samples [m], or ``None`` without blended corners.
         blend_radius_m: The blends' radius [m], or ``None``.
         violations: What is outside its tolerance.
+        window_angles_deg: ``{"work": [min, max], "travel": [min, max]}`` realised in the
+            blends' orientation windows [deg] (they change there by design: the torch turns
+            from one leg's frame to the next), or ``None`` without windows. The nominal check
+            (``work_angle_deg``, ``travel_angle_deg``) covers the samples outside them.
     """
 
     work_angle_deg: dict[str, float] | None
@@ -134,6 +138,7 @@ class WeldCheck:
     blend_deviation_m: float | None
     blend_radius_m: float | None
     violations: tuple[Violation, ...]
+    window_angles_deg: dict[str, list[float]] | None = None
 
     @property
     def ok(self) -> bool:
@@ -189,6 +194,7 @@ def verify_weld(
     steady: Sequence[tuple[float, float]] = (),
     frame: str = "tcp",
     tcp: np.ndarray | None = None,
+    windows: Sequence[tuple[float, float]] = (),
 ) -> WeldCheck:
     """Measure the angles, progress speed, weave and blend deviation of a trajectory.
 
@@ -205,6 +211,9 @@ def verify_weld(
         blends: The blended corners (their radius bounds the deviation).
         steady: ``(t0, t1)`` windows [s] of the constant-speed weld.
         frame: The robot frame on the seam.
+        windows: ``(s0, s1)`` [m] ranges of the measured progress where the torch turns on
+            purpose (blends' orientation windows): left out of the nominal angle check, their
+            realised angles reported on their own.
         tcp: ``(K, 4, 4)`` the poses of ``trajectory.q`` (``frame``'s, by either FK) of every
             sample when the caller has them already (:attr:`weldopt.planning.seam.timeline.TimedPlan.tcp`);
             default: computed for the arc-on samples.
@@ -222,11 +231,22 @@ def verify_weld(
     T = robot.fk(np.asarray(trajectory.q)[idx], frame) if tcp is None else np.asarray(tcp)[idx]
     P = T[:, :3, 3]
     s, tang, foot = seam_progress(seam, P)
-    ang = np.degrees(angles_of(T[:, :3, :3], tang, normal))
+    ang_all = np.degrees(angles_of(T[:, :3, :3], tang, normal))
+    inside = np.zeros(len(s), dtype=bool)
+    for a, b in windows:
+        inside |= (s >= a) & (s <= b)
+    window_angles = None
+    if inside.any():
+        window_angles = {
+            "work": [float(ang_all[inside, 0].min()), float(ang_all[inside, 0].max())],
+            "travel": [float(ang_all[inside, 1].min()), float(ang_all[inside, 1].max())],
+        }
+    keep = np.flatnonzero(~inside)
+    ang = ang_all[keep] if len(keep) else ang_all
     tol = ANGLE_TOL_DEG + max(window_deg)
     work = _stats(ang[:, 0], None if nominal_deg is None else nominal_deg[0])
     travel = _stats(ang[:, 1], None if nominal_deg is None else nominal_deg[1])
-    if nominal_deg is not None:
+    if nominal_deg is not None and len(keep):
         for j, name in enumerate(("work_angle", "travel_angle")):
             dev = np.abs(ang[:, j] - nominal_deg[j])
             lim = ANGLE_TOL_DEG + window_deg[j]
@@ -234,7 +254,12 @@ def verify_weld(
             if dev[k] > lim:
                 viol.append(
                     _violation(
-                        name, dev[k] / lim, float(ang[k, j]), lim, int(idx[k]), float(t[idx[k]])
+                        name,
+                        dev[k] / lim,
+                        float(ang[k, j]),
+                        lim,
+                        int(idx[keep[k]]),
+                        float(t[idx[keep[k]]]),
                     )
                 )
     # progress speed over the steady windows (central differences of the measured progress)
@@ -306,4 +331,5 @@ def verify_weld(
         blend_deviation_m=dev,
         blend_radius_m=radius,
         violations=tuple(viol),
+        window_angles_deg=window_angles,
     )

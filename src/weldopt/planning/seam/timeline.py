@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from weldopt.core.blend import ORIENTATION_ZONE
 from weldopt.core.workpiece import torch_side_violations
 from weldopt.errors import Infeasible, InputError
 from weldopt.planning.seam.travel_speed import (
@@ -73,6 +74,10 @@ class TimingOptions:
         burnback: ``[process]``: arc off, wire burning back, at rest [s] (after ``dwell_end``,
             the crater fill).
         postflow: ``[process]``: gas on, arc off, at rest, then the retract [s].
+        orientation_zone: Half-width [m] of travel of a blended corner's orientation window:
+            with torch angles, the torch turns from one leg's frame to the next over the
+            window centred on the arc (:func:`weldopt.core.blend.orientation_windows`), with
+            continuous rate, acceleration and jerk; the position stays on the arc.
     """
 
     dt: float = 0.004
@@ -87,6 +92,7 @@ class TimingOptions:
     preflow: float = 0.0
     burnback: float = 0.0
     postflow: float = 0.0
+    orientation_zone: float = ORIENTATION_ZONE
 
     def __post_init__(self) -> None:
         """The options' range rules (the task reader names the file and field).
@@ -111,6 +117,10 @@ class TimingOptions:
             raise OptionError("blend_radius", 'corners = "blend" needs blend_radius [m]')
         if self.corners != "blend" and self.blend_radius is not None:
             raise OptionError("blend_radius", 'blend_radius needs corners = "blend"')
+        if not 0.0 < self.orientation_zone <= 1.0:
+            raise OptionError(
+                "orientation_zone", f"must be in (0, 1] m, got {self.orientation_zone:g}"
+            )
 
 
 @dataclass(frozen=True)

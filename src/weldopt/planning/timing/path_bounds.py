@@ -93,7 +93,7 @@ def speed_limit(path: JointPath, limits: JointLimits) -> SpeedLimit:
         The speed and where it binds.
     """
     m1, m2, m3, where = path.interval_sups()
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):  # a joint at rest: no bound
         cand = np.stack(
             [
                 limits.velocity / m1,
