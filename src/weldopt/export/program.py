@@ -155,6 +155,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
+WEAVE_TOLERANCE_SHARE = 0.5
+"""The export tolerance must stay below this share of a weave's amplitude (else it is an error)."""
+
+
 def build_program(
     robot: object,
     trajectory: Trajectory,
@@ -184,6 +188,15 @@ def build_program(
     if not (np.isfinite(tolerance) and tolerance > 0):
         raise InputError(f"the export tolerance must be a finite number > 0 [m], got {tolerance!r}")
     specs = (welds,) if isinstance(welds, WeldSpec) else tuple(welds)
+    for spec in specs:  # a tolerance wider than a weave would fit its centreline, not the weave
+        if spec.weave is not None and tolerance >= WEAVE_TOLERANCE_SHARE * spec.weave.amplitude:
+            what = f"seam {spec.name!r}'s weave" if spec.name else "the seam's weave"
+            raise InputError(
+                f"the export tolerance {tolerance * 1e3:g} mm is not below "
+                f"{WEAVE_TOLERANCE_SHARE:g} x {what} amplitude ({spec.weave.amplitude * 1e3:g} "
+                "mm): the fewest LIN/CIRC points within it would drop the weave; use "
+                f"--tolerance {WEAVE_TOLERANCE_SHARE * spec.weave.amplitude * 0.2:g} (m) or less"
+            )
     T_wb = np.eye(4) if T_world_base is None else np.asarray(T_world_base, dtype=float)
     q, t = np.asarray(trajectory.q), np.asarray(trajectory.t)
     K = len(t)

@@ -200,8 +200,13 @@ def _weave(t: Table | None, speed: float, step: float) -> Weave | None:
     for k, v in dwells.items():
         if v > 0.0 and pattern != "trapezoid":
             raise t.fail(k, f"dwells need pattern = 'trapezoid' (got {pattern!r})")
+    rounding = t.number("rounding", default=d.rounding, nonnegative=True)
+    if rounding > 0.5:
+        raise t.fail("rounding", f"must be in [0, 0.5] of the period, got {rounding:g}")
+    if t.has("rounding") and pattern == "sine":
+        raise t.fail("rounding", "a sine has no turns to round; rounding is for zigzag and trapezoid")
     try:
-        w = Weave(pattern=pattern, **vals, **dwells)
+        w = Weave(pattern=pattern, **vals, **dwells, rounding=rounding)
     except InputError as exc:
         raise t.fail("dwell_left", str(exc)) from None
     if step > w.max_step(speed) * (1.0 + 1e-9):

@@ -11,7 +11,13 @@ from weldopt.errors import LimitViolation
 
 __all__ = ["Violation", "Verification"]
 
+RELATIVE = {"tcp_speed", "progress_speed", "weave_amplitude", "weave_frequency"}
+"""Quantities whose ``ratio`` is a relative error divided by a relative tolerance."""
+
 _UNITS = {
+    "progress_speed": "m/s",
+    "weave_amplitude": "m",
+    "weave_frequency": "Hz",
     "position": "rad",
     "velocity": "rad/s",
     "acceleration": "rad/s^2",
@@ -61,6 +67,16 @@ class Violation:
         who = f" of q{self.joint + 1}" if self.joint >= 0 else ""
         unit = _UNITS.get(self.quantity, "")
         u = f" {unit}" if unit else ""
+        if self.quantity in RELATIVE and self.limit and self.ratio > 0:
+            # a relative error against a relative tolerance: say both as what they are
+            rel = abs(self.value - self.limit) / abs(self.limit)
+            tol = rel / self.ratio
+            side = "over" if self.value > self.limit else "under"
+            return (
+                f"{self.quantity} {self.value:.6g}{u} is {100 * rel:.3g} % {side} the nominal "
+                f"{self.limit:.6g}{u} (tolerance {100 * tol:.3g} %) "
+                f"at t = {self.time:.4f} s (sample {self.sample})"
+            )
         return (
             f"{self.quantity}{who} at {self.ratio:.6g} x its limit "
             f"({self.value:.6g}{u} against {self.limit:.6g}{u}) "

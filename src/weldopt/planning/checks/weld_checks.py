@@ -85,6 +85,26 @@ def seam_progress(seam: Seam, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return s_out, t_out, f_out
 
 
+def periodic_crossings(y: np.ndarray, t: np.ndarray, level: float) -> np.ndarray:
+    """Times [s] where ``y`` rises through ``+level`` after having been below ``-level``.
+
+    A crossing detector with hysteresis: once per period of a weave whatever its dwells (a
+    dwell at the centre, where the offset hovers about 0 by round-off, counts no crossing);
+    the time is interpolated linearly between the two samples around the crossing.
+    """
+    if not level > 0.0 or len(y) < 2:
+        return np.zeros(0)
+    out = []
+    armed = bool(y[0] < -level)
+    for k in np.flatnonzero((y[:-1] < level) & (y[1:] >= level) | (y[1:] < -level)):
+        if y[k + 1] < -level:
+            armed = True
+        elif armed:
+            out.append(t[k] + (level - y[k]) * (t[k + 1] - t[k]) / (y[k + 1] - y[k]))
+            armed = False
+    return np.asarray(out)
+
+
 def weld_series(
     robot: Robot, trajectory: Trajectory, seam: Seam, normal: np.ndarray, frame: str = "tcp"
 ) -> dict[str, np.ndarray]:
@@ -289,8 +309,7 @@ def verify_weld(
         sel = inner
         y, ts = lat[sel], t[idx[sel]]
         amp = 0.5 * float(y.max() - y.min())
-        up = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
-        crossings = ts[up] - y[up] * (ts[up + 1] - ts[up]) / (y[up + 1] - y[up])
+        crossings = periodic_crossings(y, ts, 0.5 * amp)
         freq = (
             (len(crossings) - 1) / float(crossings[-1] - crossings[0])
             if len(crossings) > 1
