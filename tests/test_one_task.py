@@ -175,7 +175,10 @@ def test_torch_clear_of_the_shelf_and_the_clamp_by_hand_geometry(planned):
     radius, stickout = 0.02, 0.015
     flange = T[:, :3, 3] - TOOL * T[:, :3, 2]
     tip = T[:, :3, 3] - stickout * T[:, :3, 2]  # the capsule's axis ends short of the TCP
-    for center, size in (([0.74, 0.0, 0.15], [0.12, 0.24, 0.03]), ([0.77, 0.0, -0.07], [0.06, 0.3, 0.02])):
+    for center, size in (
+        ([0.74, 0.0, 0.15], [0.12, 0.24, 0.03]),
+        ([0.77, 0.0, -0.07], [0.06, 0.3, 0.02]),
+    ):
         d = min(
             box_distance(flange + f * (tip - flange), center, size).min()
             for f in np.linspace(0.0, 1.0, 41)
@@ -205,3 +208,37 @@ def test_branch_applies_to_every_seam_and_names_the_seam_where_unusable(tmp_path
         plan_task(task, branch="back-down-noflip")
     assert ei.value.seam in {"lower", "upper"}
     assert repr(ei.value.seam) in str(ei.value)
+
+
+JOB_GIVEN = (
+    (EXAMPLES / "job_shelf.toml").read_text().replace('order = "shortest"', 'order = "given"')
+)
+
+
+def test_cli_prints_each_seam_and_branch_applies_per_seam(tmp_path, capsys):
+    from weldopt.cli import main
+
+    cell = (EXAMPLES / "studies" / "kr10_cell.toml").read_text()
+    seam = cell[cell.index("[seam]") : cell.index("[tool]")]
+    two = (
+        cell.replace(seam, '[[seam]]\nname = "a"' + seam[6:])
+        + '\n[[seam]]\nname = "b"'
+        + seam[6:].replace("0.85, -0.15", "0.8, -0.15").replace("0.85, 0.15", "0.8, 0.15")
+    )
+    task = tmp_path / "job.toml"
+    task.write_text(two)
+    assert main(["plan", str(task), "--out", str(tmp_path / "a"), "--all-branches"]) == 0
+    out = capsys.readouterr().out
+    for name in ("a", "b"):
+        assert f"seam '{name}': IK branches along the seam" in out
+        assert f"seam '{name}': path: branch" in out
+        assert f"seam '{name}': solved branches, best first" in out
+    # --branch applies to every seam; a seam's own branch key wins over it
+    task = tmp_path / "shelf.toml"
+    task.write_text(JOB_GIVEN.replace('name = "lower"\n', 'name = "lower"\nbranch = "auto"\n'))
+    assert (
+        main(["plan", str(task), "--out", str(tmp_path / "b"), "--branch", "back-down-noflip"]) == 1
+    )
+    err = capsys.readouterr().err
+    assert "seam 'upper'" in err and "back-down-noflip" in err and "seam 'lower'" not in err
+    assert "Traceback" not in err and not (tmp_path / "b").exists()

@@ -109,14 +109,16 @@ def test_weave_patterns_against_closed_form():
     lam = v / 1.5
     s = np.array([0.0, lam / 4, lam / 2, 3 * lam / 4, lam * 7.25])
     np.testing.assert_allclose(sine.offset(s, v), [0, 0.002, 0, -0.002, 0.002], atol=1e-15)
-    zig = Weave("zigzag", 0.002, 1.0)
+    zig = Weave("zigzag", 0.002, 1.0, rounding=0.0)  # the sharp pattern (rounded: test_weld_settings)
     s = np.array([0.0, 0.125, 0.25, 0.5, 0.75]) * v
     np.testing.assert_allclose(zig.offset(s, v), [0, 0.001, 0.002, 0.0, -0.002], atol=1e-15)
 
 
 def test_trapezoid_holds_each_side_for_its_dwell():
     v, f = 0.005, 1.0
-    w = Weave("trapezoid", 0.002, f, dwell_left=0.2, dwell_right=0.1, dwell_center=0.05)
+    w = Weave(
+        "trapezoid", 0.002, f, dwell_left=0.2, dwell_right=0.1, dwell_center=0.05, rounding=0.0
+    )
     s = np.linspace(0.0, v / f, 200001)[:-1]  # one period, uniform in time at speed v
     y = w.offset(s, v)
     frac = lambda m: m.mean() / f  # noqa: E731  (fraction of the period [s])

@@ -160,7 +160,7 @@ def plan_one_seam(
         optimize: The seam NLP options.
         model: The cell's collision model: the seam NLP gets clearance rows, the joint path and
             the approach and retract lines are proven clear; ``None`` without a cell.
-        branch: An IK branch to force (the seam's own ``branch`` wins).
+        branch: An IK branch to force (the seam's own ``branch`` wins; ``"auto"``: none).
         all_branches: Solve every usable branch and keep the best.
         problem: A built seam NLP to reuse.
         nlp: A provider of built seam NLPs (used when ``problem`` is not given).
@@ -179,6 +179,9 @@ def plan_one_seam(
     from weldopt.planning.seam.timeline import time_parametrize
 
     timing = spec.timing
+    forced = spec.branch if spec.branch is not None else branch  # the seam's own key wins
+    if forced == "auto":
+        forced = None
     try:
         samples = spec.samples()
         slots = clearance_slots(optimize.orientation) if model is not None else 0
@@ -192,7 +195,7 @@ def plan_one_seam(
             workpiece=workpiece,
             seam=spec.seam,
             home=timing.home,
-            branch=spec.branch or branch,
+            branch=forced,
             all_branches=all_branches,
             problem=problem,
             clearance=None if model is None else SeamClearance(model, float(timing.standoff)),

@@ -165,7 +165,7 @@ def plan_task_seam(
         workpiece=task.workpiece,
         seam=spec.seam,
         home=spec.timing.home,
-        branch=spec.branch or branch,
+        branch=None if (spec.branch or branch) == "auto" else (spec.branch or branch),
         all_branches=all_branches,
         problem=problem,
     )
