@@ -136,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{ex}: weldopt plan failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
                 failed += 1
                 continue
+        if not (args.golden / ex / "report.json").exists():
+            print(f"{ex}: no golden plan (a new example)")
+            continue
         diffs = compare_folder(folder, args.golden / ex, args.rtol)
         print(f"{ex}: " + ("same" if not diffs else f"{len(diffs)} difference(s)"))
         for d in diffs:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -242,3 +243,62 @@ def test_cli_prints_each_seam_and_branch_applies_per_seam(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "seam 'upper'" in err and "back-down-noflip" in err and "seam 'lower'" not in err
     assert "Traceback" not in err and not (tmp_path / "b").exists()
+
+
+BOX = """robot = "simsys6"
+[tool]
+translation = [0.0, 0.0, 0.2]
+[workpiece]
+type = "box"
+center = [0.85, 0.0, 0.14]
+size = [0.1, 0.6, 0.5]
+normal = [-1.0, 0.0, 0.0]
+[[seam]]
+name = "a"
+points = [[0.8, -0.1, 0.1], [0.8, 0.1, 0.1]]
+work_angle_deg = 20.0
+travel_angle_deg = 0.0
+speed = 0.01
+step = 0.002
+"""
+
+
+def test_torch_angles_on_a_box_workpiece_are_measured_from_its_normal(tmp_path):
+    (tmp_path / "t.toml").write_text(BOX)
+    out = run_plan(load_task(tmp_path / "t.toml"), tmp_path / "plan")
+    tr = read_trajectory(tmp_path / "plan" / "trajectory.csv")
+    T = fk(tr["q"][tr["arc"]])
+    work, travel = angles(T, np.tile([0.0, 1.0, 0.0], (len(T), 1)))
+    assert np.max(np.abs(work - 20.0)) < 0.05 and np.max(np.abs(travel)) < 0.05
+    assert out.report["seams"][0]["weld"]["work_angle_deg"]["nominal"] == 20.0
+
+
+def _refused(tmp_path, text: str):
+    from weldopt.errors import TaskFileError
+
+    (tmp_path / "t.toml").write_text(text)
+    with pytest.raises(TaskFileError) as ei:
+        load_task(tmp_path / "t.toml")
+    return ei.value
+
+
+def test_seam_errors_name_the_seam_and_the_keys_written(tmp_path):
+    job = (EXAMPLES / "job_cell.toml").read_text()
+    e = _refused(tmp_path, job.replace("speed = 0.02", "speed = -0.02"))
+    assert e.seam == "plain" and e.field == "seam[2].speed"
+    e = _refused(tmp_path, job.replace("postflow = 0.4", "postflw = 0.4"))
+    assert e.seam == "plain" and all(
+        k in str(e) for k in ("preflow", "ignition", "crater_fill", "burnback", "postflow")
+    )
+    e = _refused(tmp_path, job.replace("crater_fill = 0.2", "crater_fill = 1e9"))
+    assert e.field == "seam[2].process.crater_fill" and e.seam == "plain"
+    e = _refused(
+        tmp_path, re.sub(r'name = "bracket".*\n', "", job.replace('name = "woven"', 'name = "seam2"'))
+    )
+    assert "no name and its default name 'seam2'" in str(e)
+    e = _refused(
+        tmp_path,
+        job.replace('corners = "blend"\nblend_radius = 0.04', "")
+        + '\n[timing]\ncorners = "blend"\nblend_radius = 0.2\n',
+    )
+    assert e.field == "timing.blend_radius" and "seam 'bracket'" in str(e)

@@ -271,7 +271,11 @@ def plot_joint_trajectory(trajectory: Trajectory, robot: Robot, path: str | Path
 
 
 def plot_tcp_speed(
-    trajectory: Trajectory, robot: Robot, speed: float, path: str | Path, frame: str = "tcp"
+    trajectory: Trajectory,
+    robot: Robot,
+    speed: float | dict[str, float],
+    path: str | Path,
+    frame: str = "tcp",
 ) -> Path:
     """TCP speed against time (from FK of the sampled positions), with the travel speed marked.
 
@@ -281,7 +285,9 @@ def plot_tcp_speed(
     Args:
         trajectory: The sampled trajectory.
         robot: The robot (FK).
-        speed: The travel speed [m/s].
+        speed: The travel speed [m/s], or each seam's by name (a job's trajectory, whose ``seam``
+            column names the seam welded at each sample: each seam's weld is compared with its
+            own speed).
         path: The PNG to write.
         frame: The robot frame whose speed is drawn.
 
@@ -294,33 +300,51 @@ def plot_tcp_speed(
     v = tcp_speed(p, trajectory.dt) if len(trajectory) > 2 else np.zeros(len(trajectory))
     t = trajectory.t
     weld = np.asarray(trajectory.phase) == "weld"
+    # the nominal travel speed of every sample: the seam's own in a job (NaN off the welds)
+    if isinstance(speed, dict) and trajectory.seam is not None:
+        names = np.asarray(trajectory.seam)
+        nominal = np.array([speed.get(str(n), np.nan) if n else np.nan for n in names])
+        groups = [(names == n) & weld for n in speed]
+        speeds = list(speed.values())
+    else:
+        one = float(speed if not isinstance(speed, dict) else next(iter(speed.values())))
+        nominal = np.where(weld, one, np.nan)
+        groups, speeds = [weld], [one]
     fig, (ax, ax2) = new_figure(2, 1, figsize=(10, 7))
     _shade_phases(ax, trajectory, labels=True)
     ax.plot(t, v * 1e3, lw=1.1, color="k", label="TCP speed (FK)")
-    label = f"travel speed {speed * 1e3:g} mm/s"
-    ax.axhline(speed * 1e3, color="tab:red", ls="--", lw=1, label=label)
+    label = (
+        f"travel speed {speeds[0] * 1e3:g} mm/s"
+        if len(set(speeds)) == 1
+        else "travel speed of each seam"
+    )
+    ax.plot(t, nominal * 1e3, color="tab:red", ls="--", lw=1, label=label)
     ax.set_ylabel("speed [mm/s]")
     ax.set_xlabel("time [s]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.set_title("TCP speed [mm/s] (FK of the sampled joint positions)")
     if np.any(weld):
-        tw, vw = t[weld], v[weld]
+        tw, vw, nw = t[weld], v[weld], nominal[weld]
         ax2.plot(tw, vw * 1e3, lw=1.1, color="k", label="TCP speed")
-        ax2.axhline(speed * 1e3, color="tab:red", ls="--", lw=1, label="travel speed")
+        ax2.plot(tw, nw * 1e3, color="tab:red", ls="--", lw=1, label="travel speed")
+        top = float(np.nanmax(np.r_[nw, vw])) * 1e3 * 1.1
         arc = np.asarray(trajectory.arc_on, dtype=bool)[weld]
         if arc.any():
-            top = speed * 1e3 * 1.1
             ax2.fill_between(
                 tw, 0, top, where=arc, color="tab:orange", alpha=0.08, lw=0, label="arc on"
             )
-        ax2.set_ylim(0, max(speed, float(vw.max())) * 1e3 * 1.1)
+        ax2.set_ylim(0, top)
         from weldopt.planning.timing.tcp_path import steady_mask
 
-        steady = steady_mask(weld, v, speed, t, None, trajectory.dt)[weld]
-        if steady.any():
+        err = np.full(len(t), np.nan)
+        for group, sp in zip(groups, speeds, strict=True):
+            if group.any():
+                m = steady_mask(group, v, sp, t, None, trajectory.dt) & group
+                err[m] = (v[m] - sp) / sp * 1e6
+        err = err[weld]
+        if np.isfinite(err).any():
             ax3 = ax2.twinx()
-            err = np.where(steady, (vw - speed) / speed * 1e6, np.nan)
             label = "error on the steady samples [ppm]"
             ax3.plot(tw, err, ".", ms=1.5, color="tab:blue", alpha=0.7, label=label)
             ax3.set_ylabel("relative error [ppm]", color="tab:blue")
@@ -356,11 +380,13 @@ def plot_torch_angles(
         ):
             ax = axes[r][c]
             ax.plot(s_mm, series[key], lw=1.2, label="realised (FK of the samples)")
+            lo, hi = float(series[key].min()), float(series[key].max())
+            pad = max(0.1, 0.2 * (hi - lo))  # round-off of a held angle is not drawn as motion
             if nominal_deg is not None:
                 ax.axhline(nominal_deg[r], ls="--", color="k", lw=1, label="nominal")
-                lo, hi = float(series[key].min()), float(series[key].max())
-                pad = max(0.1, 0.2 * (hi - lo))
                 ax.set_ylim(min(lo, nominal_deg[r]) - pad, max(hi, nominal_deg[r]) + pad)
+            else:
+                ax.set_ylim(lo - pad, hi + pad)
             if c == 0:
                 ax.set_ylabel(label)
             ax.grid(alpha=0.3)

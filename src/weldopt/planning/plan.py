@@ -133,7 +133,8 @@ def _for_seam(exc: WeldoptError, spec: SeamSpec, prefix: bool) -> WeldoptError:
     """``exc`` with ``.seam`` set to the seam's name (and its label leading the message)."""
     if getattr(exc, "seam", None) is None:
         exc.seam = spec.name
-        if prefix:
+        first = str(exc.args[0]) if exc.args else str(exc)
+        if prefix and not first.startswith(f"collision in {spec.label}"):
             exc.args = (f"{spec.label}: {exc.args[0] if exc.args else exc}", *exc.args[1:])
     return exc
 

@@ -283,7 +283,14 @@ def _plan_into(
         from weldopt.plots import plot_joint_trajectory, plot_tcp_speed
 
         plot_joint_trajectory(traj, task.robot, tmp / PLAN_PLOTS[0])
-        plot_tcp_speed(traj, task.robot, task.speed, tmp / PLAN_PLOTS[1])
+        plot_tcp_speed(
+            traj,
+            task.robot,
+            {r.name: r.spec.speed for r in planned.seams}
+            if planned.job is not None
+            else task.speed,
+            tmp / PLAN_PLOTS[1],
+        )
         names.extend(PLAN_PLOTS)
         names.extend(_weld_plots(task, planned.result, tmp))
     changed = provenance.changed()

@@ -110,6 +110,9 @@ def read_timing(t: Table | None, robot: Robot, process: Table | None = None) -> 
         return TimingOptions()
     if t is None:
         t = Table({}, process.path if process else None, "timing", TaskFileError)
+    if process is not None:
+        for k in PROCESS_KEYS:  # all five are known keys (a misspelt one is told about them all)
+            process.raw(k, default=None)
     d = TimingOptions()
     home = check_home(t, robot)
     o = built(
@@ -148,6 +151,8 @@ def read_process(process: Table, base: TimingOptions) -> TimingOptions:
     import dataclasses
 
     names = {"ignition": "dwell_start", "crater_fill": "dwell_end"}
+    for k in PROCESS_KEYS:  # all five are known keys (a misspelt one is told about them all)
+        process.raw(k, default=None)
     changes: dict[str, Any] = {
         names.get(k, k): process.number(k, nonnegative=True)
         for k in PROCESS_KEYS

@@ -8,7 +8,8 @@ reader (:mod:`weldopt.taskfile.seams`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -122,8 +123,11 @@ def task_from_data(
         )
     else:
         assert wp_t is not None
+        # the face the seams lie on: [workpiece].normal when given (torch angles need it),
+        # else the plate facing the first seam's torch
+        normal = _unit(wp_t, "normal") if wp_t.has("normal") else -R0[:, 2]
         wp_body = read_body(wp_t, path, "workpiece", kind)  # finishes the table
-        workpiece = Workpiece(point=first.seam.waypoints[0], normal=-R0[:, 2])
+        workpiece = Workpiece(point=first.seam.waypoints[0], normal=normal)
     optimize = read_optimize(top.sub("optimize", default=None))
     timing = read_timing(
         top.sub("timing", default=None), robot, top.sub("process", default=None)
@@ -135,30 +139,39 @@ def task_from_data(
     moved = not np.array_equal(T_world_base, np.eye(4))
     if moved:
         workpiece = _moved_workpiece(workpiece, T_world_base)
-    seams = tuple(
-        _spec(w, timing, workpiece.normal, np.linalg.inv(T_world_base) if moved else None, path)
-        for w in written
-    )
+    specs = []
+    for w in written:
+        with _for_seam(w.name):
+            specs.append(
+                _spec(
+                    w, timing, workpiece.normal, np.linalg.inv(T_world_base) if moved else None, path
+                )
+            )
+    seams = tuple(specs)
     contact = read_contact(top.sub("contact", default=None))
     simulation = read_simulation(top.sub("simulation", default=None))
     export = read_export(top.sub("export", default=None))
     top.finish()
     for k, spec in enumerate(seams):
         try:
-            _check_durations(
-                path,
-                spec.seam.length,
-                spec.speed,
-                spec.timing,
-                top,
-                simulation,
-                seam_field=written[k].table.prefix,
-            )
+            with _for_seam(spec.name):
+                _check_durations(
+                    path,
+                    spec.seam.length,
+                    spec.speed,
+                    spec.timing,
+                    top,
+                    simulation,
+                    seam_field=written[k].table.prefix,
+                    process_field=_process_field(written[k], top),
+                )
         except TaskFileError as exc:  # a seam typed in mm is 1000 times too long: say so here too
             hint = _mm_hint(robot, spec.seam, spec.orientation)
             if not hint:
                 raise
-            raise TaskFileError(exc.path, exc.field, f"{exc.reason}{hint}") from None
+            err = TaskFileError(exc.path, exc.field, f"{exc.reason}{hint}")
+            err.seam = spec.name
+            raise err from None
     kw = {} if sequence is None else {"sequence": sequence}
     return Task(
         path=path,
@@ -185,11 +198,35 @@ def _read_seams(top: Table, hint: Callable[[Seam, np.ndarray | None], str]) -> l
     for k, t in enumerate(tables):
         assert t is not None
         default = "seam" if len(tables) == 1 else f"seam{k + 1}"
-        w = read_seam(t, default, hint)
-        if any(o.name == w.name for o in out):
-            raise t.fail("name", f"the name {w.name!r} is used by an earlier seam")
+        with _for_seam(_written_name(t, default)):
+            w = read_seam(t, default, hint)
+            if any(o.name == w.name for o in out):
+                if t.has("name"):
+                    raise t.fail("name", f"the name {w.name!r} is used by an earlier seam")
+                raise t.fail(
+                    "name",
+                    f"this seam has no name and its default name {w.name!r} is used by an "
+                    "earlier seam; give it a name",
+                )
         out.append(w)
     return out
+
+
+def _written_name(t: Table, default: str) -> str:
+    """A seam table's name as written (for errors raised before it is checked), else ``default``."""
+    name = t.data.get("name") if isinstance(t.data, dict) else None
+    return name if isinstance(name, str) and name.strip() else default
+
+
+@contextmanager
+def _for_seam(name: str) -> Iterator[None]:
+    """Errors raised inside carry ``.seam``, the seam's name (a study's ``seam`` column)."""
+    try:
+        yield
+    except WeldoptError as exc:
+        if getattr(exc, "seam", None) is None:
+            exc.seam = name
+        raise
 
 
 def _spec(
@@ -219,7 +256,9 @@ def _spec(
         except InputError as exc:
             field = "blend_radius" if w.blend_radius is not None else None
             if field is None:
-                raise TaskFileError(path, "timing.blend_radius", str(exc)) from None
+                raise TaskFileError(
+                    path, "timing.blend_radius", f"seam {w.name!r}: {exc}"
+                ) from None
             raise w.table.fail(field, str(exc)) from None
     return SeamSpec(
         name=w.name,
@@ -262,6 +301,26 @@ def _refuse_turn_at_rest(w: WrittenSeam, seam: Seam) -> None:
                 'corners = "blend" with a blend_radius (the torch then turns over its '
                 "orientation window, orientation_zone), or give the orientation as a matrix",
             )
+
+
+def _process_field(w: WrittenSeam, top: Table) -> Callable[[str], str]:
+    """The field a seam's timeline value comes from: ``seam[k].process.KEY``, else the task's.
+
+    ``KEY`` is a ``[process]`` key (``preflow``, ...) or its ``[timing]`` alias (``dwell_start``:
+    ``ignition``, ``dwell_end``: ``crater_fill``), so that an error names what the user wrote.
+    """
+    alias = {"dwell_start": "ignition", "dwell_end": "crater_fill"}
+
+    def field(key: str) -> str:
+        new = alias.get(key, key)
+        if w.process is not None and w.process.has(new):
+            return f"{w.table.prefix}.process.{new}"
+        proc = top.data.get("process")
+        if isinstance(proc, dict) and new in proc:
+            return f"process.{new}"
+        return f"timing.{key}"
+
+    return field
 
 
 def _moved_workpiece(wp: Workpiece, T_world_base: np.ndarray) -> Workpiece:
@@ -352,6 +411,7 @@ def _check_durations(
     top: Table,
     simulation: SimulationOptions,
     seam_field: str = "seam",
+    process_field: Callable[[str], str] | None = None,
 ) -> None:
     """Refuse a ``timing.dt`` or ``simulation.dt`` that asks for too many samples or steps.
 
@@ -368,27 +428,28 @@ def _check_durations(
         what = (
             f"the trajectory lasts at least {duration:.6g} s (the {length:.6g} m weld at "
             f"{speed:g} m/s takes {weld:.6g} s, the approach and retract lines at "
-            f"{timing.approach_speed:g} m/s {lines:.6g} s, the dwells {timing.dwell_start:g} + "
-            f"{timing.dwell_end:g} s) and at timing.dt = {timing.dt:g} s would have at least "
+            f"{timing.approach_speed:g} m/s {lines:.6g} s, the rests at the seam's ends "
+            f"{timing.dwell_start + timing.dwell_end + timing.preflow + timing.burnback + timing.postflow:.6g} s) and at timing.dt = {timing.dt:g} s would have at least "
             f"{count_text(n)} samples, more than the ceiling of {limit:,} (MAX_TRAJECTORY_SAMPLES)"
         )
         dt_fix = round_up(duration / limit)
         if duration / TimingOptions().dt <= limit:
             raise TaskFileError(path, "timing.dt", f"{what}; use dt >= {dt_fix:g} s")
         speed_field = f"{seam_field}.speed"
-        parts = {
-            speed_field: weld,
-            "timing.approach_speed": lines,
-            "timing.dwell_start": timing.dwell_start,
-            "timing.dwell_end": timing.dwell_end,
+        name = process_field or (lambda key: f"timing.{key}")
+        rests = {
+            "dwell_start": (timing.dwell_start, "shorten the start dwell (ignition)"),
+            "dwell_end": (timing.dwell_end, "shorten the end dwell (crater fill)"),
+            "preflow": (timing.preflow, "shorten the pre-flow"),
+            "burnback": (timing.burnback, "shorten the burnback"),
+            "postflow": (timing.postflow, "shorten the post-flow"),
         }
-        field = max(parts, key=lambda k: parts[k])
-        fix = {
-            speed_field: "raise the travel speed",
-            "timing.approach_speed": "raise the approach speed",
-            "timing.dwell_start": "shorten the start dwell",
-            "timing.dwell_end": "shorten the end dwell",
-        }[field]
+        parts = {speed_field: (weld, "raise the travel speed")}
+        parts["timing.approach_speed"] = (lines, "raise the approach speed")
+        for key, (value, advice) in rests.items():
+            parts[name(key)] = (value, advice)
+        field = max(parts, key=lambda k: parts[k][0])
+        fix = parts[field][1]
         if dt_fix <= 0.1:
             fix += f", or use timing.dt >= {dt_fix:g} s"
         raise TaskFileError(path, field, f"{what}; {fix}")
