@@ -186,15 +186,16 @@ def check_lines(model: CollisionModel, timed: TimedPlan, label: str) -> None:
     lines = rows.start + np.flatnonzero(
         np.isin(tr.phase[rows], (Phase.APPROACH, Phase.RETRACT))
     )
-    try:
-        check_motion(
-            model,
-            tr.q[lines],
-            tr.qd[lines],
-            tr.dt,
-            what=label,
-            describe=lambda k: f"its {tr.phase[lines[k]]} (sample {lines[k]} of its plan)",
-        )
+    try:  # line by line: the proof refines between consecutive samples only
+        for run in np.split(lines, np.flatnonzero(np.diff(lines) != 1) + 1):
+            check_motion(
+                model,
+                tr.q[run],
+                tr.qd[run],
+                tr.dt,
+                what=label,
+                describe=lambda k, r=run: f"its {tr.phase[r[k]]} (sample {r[k]} of its plan)",
+            )
     except WeldoptError as exc:
         raise _named(exc, label) from None
 

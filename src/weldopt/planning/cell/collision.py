@@ -177,7 +177,13 @@ class CollisionModel:
         """``(K, P)`` bounds [m] of how much any point of a pair's parts moves within ``dt/2`` of each sample."""
         qd = np.atleast_2d(np.abs(np.asarray(qd, dtype=float)))
         acc = np.asarray(self.robot.limits.acceleration, dtype=float)
-        dtheta = qd * (dt / 2.0) + acc * dt * dt / 8.0  # (K, 6)
+        return self.pair_bounds(qd * (dt / 2.0) + acc * dt * dt / 8.0)
+
+    def pair_bounds(self, dtheta: np.ndarray) -> np.ndarray:
+        """``(K, P)`` bounds [m] of how far a pair's parts move when the joints turn by ``dtheta``.
+
+        ``dtheta`` ``(K, 6)`` [rad] bounds each joint's turn; a robot-robot pair adds both parts'.
+        """
         per_part = dtheta @ self.levers.T  # (K, n_parts)
         a = self.pairs[:, 0]
         b = self.pairs[:, 1]
@@ -384,16 +390,42 @@ def check_motion(
             f"from {body!r} (the margin is {model.margin * 1e3:.3g} mm)",
             sample=int(k),
         )
-    kb, pb = np.unravel_index(int(np.argmin(proven)), d.shape)
-    if proven[kb, pb] < model.margin:
-        part_b, body_b = model.pair_name(int(pb))
-        raise CollisionFound(
-            f"collision not excluded in {what} near {where(int(kb))}: the robot's {part_b} is "
-            f"{d[kb, pb] * 1e3:.2f} mm from {body_b!r} but may move {delta[kb, pb] * 1e3:.2f} mm "
-            f"before the next sample (the margin is {model.margin * 1e3:.3g} mm); use a smaller "
-            "timing.dt",
-            sample=int(kb),
+    min_proven = float(proven.min())
+    if min_proven < model.margin:  # the first bound does not close: refine before refusing
+        from weldopt.planning.cell.proof import refine
+
+        assert qd is not None
+        refined = refine(model, q, np.atleast_2d(np.asarray(qd, dtype=float)), dt, d)
+        if refined.open is not None:
+            raise _refused(model, refined.open, what, where)
+        min_proven = refined.min_proven_m
+    return Clearance(float(d[k, p]), part, body, int(k), min_proven, len(q), len(model.pairs))
+
+
+def _refused(model: CollisionModel, o: Any, what: str, where: Any) -> CollisionFound:
+    """The refusal for where the refined proof stops (:class:`weldopt.planning.cell.proof.Open`)."""
+    from weldopt.planning.cell.proof import MAX_CONFIGURATIONS, MAX_DEPTH
+
+    part, body = model.pair_name(o.pair)
+    span = f"between {where(o.interval)} and {where(o.interval + 1)}"
+    m = f"(the margin is {model.margin * 1e3:.3g} mm)"
+    if o.confirmed:
+        kind = "collision" if o.distance_m <= 0.0 else "collision margin violated"
+        return CollisionFound(
+            f"{kind} in {what} {span}, {o.s0:.4g} of the way (the cubic Hermite interpolation "
+            f"of the samples, bisected {o.depth} times): the robot's {part} is "
+            f"{o.distance_m * 1e3:.2f} mm from {body!r} {m}",
+            sample=o.interval,
         )
-    return Clearance(
-        float(d[k, p]), part, body, int(k), float(proven.min()), len(q), len(model.pairs)
+    limit = (
+        f"{MAX_CONFIGURATIONS} interpolated configurations per check"
+        if o.work_limit
+        else f"depth {MAX_DEPTH}"
+    )
+    return CollisionFound(
+        f"collision not excluded in {what} {span}: from {o.s0:.4g} to {o.s1:.4g} of the way, "
+        f"after bisecting the interval {o.depth} times (the limit: {limit}), the robot's {part} "
+        f"is {o.distance_m * 1e3:.2f} mm from {body!r} but may still move {o.bound_m * 1e3:.2f} "
+        f"mm {m}; use a smaller timing.dt",
+        sample=o.interval,
     )
