@@ -9,8 +9,10 @@ seam (examples/job_clamp.toml) against the same seam planned without it.
 
 from __future__ import annotations
 
+import statistics
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,14 +52,58 @@ def main() -> None:
     for m in job.air_moves:
         print(f"  air move: {m.method}, {len(m.q)} samples, planned in {m.planning_time_s:.3f} s")
     traj = job.trajectory
-    t0 = time.perf_counter()
-    check_motion(model, traj.q, traj.qd, traj.dt)
-    print(f"proof of the job trajectory ({len(traj)} samples): {time.perf_counter() - t0:.3f} s")
+    proof_figures(model, traj.q, traj.qd, traj.dt)
     a, b = job.air_moves[1].q[0], job.air_moves[1].q[-1]
     t0 = time.perf_counter()
     mv = air_move(model, a, b, with_margin(robot.limits), traj.dt, what="bench")
     print(f"one detour planned again ({mv.method}): {time.perf_counter() - t0:.3f} s")
     clearance_on_the_seam()
+
+
+def proof_figures(model: Any, q: np.ndarray, qd: np.ndarray, dt: float) -> None:
+    """The proof of the job trajectory against its distances alone (medians of 7, alternated),
+    and a motion whose first bound does not close (issue 23: refined, not refused)."""
+    t_proof, t_dist = [], []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        check_motion(model, q, qd, dt)
+        t_proof.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        model.distances(q)
+        t_dist.append(time.perf_counter() - t0)
+    a, b = statistics.median(t_proof), statistics.median(t_dist)
+    print(
+        f"proof of the job trajectory ({len(q)} samples): {a:.3f} s = {a / b:.3f}x its "
+        "distances alone (medians of 7)"
+    )
+    from weldopt import load_robot
+    from weldopt.planning.cell.bodies import Body, Cell
+    from weldopt.planning.cell.collision import CollisionFound
+
+    robot = load_robot("kuka_kr10r1420")  # its base turning at 2 rad/s, 15 mm above a ring
+    n, z = 90, 0.9262827 - 0.015
+    ang = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    rim = [np.c_[r * np.cos(ang), r * np.sin(ang), np.full(n, z)] for r in (0.55, 1.15)]
+    faces = [
+        f
+        for i in range(n)
+        for f in ((i, (i + 1) % n, n + i), ((i + 1) % n, n + (i + 1) % n, n + i))
+    ]
+    ring = Body("ring", "mesh", np.eye(4), vertices=np.vstack(rim), faces=np.array(faces))
+    m = build_collision_model(robot, Cell(bodies=(ring,)))
+    qr = np.tile(np.asarray(robot.home, dtype=float), (11, 1))
+    qr[:, 0] = 2.0 * (np.arange(11) - 5) * 0.05
+    qdr = np.zeros_like(qr)
+    qdr[:, 0] = 2.0
+    t0 = time.perf_counter()
+    try:
+        c = check_motion(m, qr, qdr, 0.05)
+        verdict = f"proven, min d - delta {c.min_proven_m * 1e3:.2f} mm"
+    except CollisionFound as exc:
+        verdict = f"refused ({str(exc)[:60]}...)"
+    print(
+        f"a motion the first bound refuses (11 samples, 15 mm): {verdict}, {time.perf_counter() - t0:.3f} s"
+    )
 
 
 def clearance_on_the_seam() -> None:
