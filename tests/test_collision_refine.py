@@ -90,7 +90,7 @@ def test_a_motion_through_a_thin_wall_between_samples_is_refused_naming_the_inte
     ) as exc:
         check_motion(model, q, qd, 0.1)
     assert exc.value.sample == 5
-    assert "'wall'" in str(exc.value) and "bisected 1 times" in str(exc.value)
+    assert "'wall'" in str(exc.value) and "bisection depth 1" in str(exc.value)
 
 
 def test_the_refinement_stops_at_its_depth_limit_and_says_so(kr10) -> None:  # type: ignore[no-untyped-def]

@@ -24,8 +24,11 @@ that holds in every configuration. Within ``dt/2`` of sample ``k`` the joint tur
 trajectory respects). So every configuration between two samples is within
 ``δ_p(k) = Σ_j L_pj (|qd_j(k)| dt/2 + a_j dt²/8)`` of the nearest sample for every point of
 part ``p``, and the distance there is at least ``d_p(k) - δ_p(k)`` (``δ`` of both parts for a
-robot-robot pair). A trajectory is accepted when ``d_p(k) - δ_p(k) >= margin`` at every
-sample for every pair: nothing thinner than the margin slips between two samples.
+robot-robot pair). The interval from sample ``k`` to ``k+1`` is proven for a pair when
+``d_p - δ_p >= margin`` at both ends; where it is not (both sampled distances above the margin),
+:mod:`weldopt.planning.cell.proof` bisects it with the cubic Hermite interpolation before
+refusing (bounded work; refused only for a confirmed distance or a limit reached). Nothing
+thinner than the margin slips between two samples.
 """
 
 from __future__ import annotations
@@ -413,7 +416,7 @@ def _refused(model: CollisionModel, o: Any, what: str, where: Any) -> CollisionF
         kind = "collision" if o.distance_m <= 0.0 else "collision margin violated"
         return CollisionFound(
             f"{kind} in {what} {span}, {o.s0:.4g} of the way (the cubic Hermite interpolation "
-            f"of the samples, bisected {o.depth} times): the robot's {part} is "
+            f"of the samples, bisection depth {o.depth}): the robot's {part} is "
             f"{o.distance_m * 1e3:.2f} mm from {body!r} {m}",
             sample=o.interval,
         )

@@ -22,12 +22,9 @@ configuration closer than the margin -- or when a limit is reached with the boun
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from weldopt.planning.cell.collision import CollisionModel
 
 __all__ = ["MAX_CONFIGURATIONS", "MAX_DEPTH", "Open", "Refined", "hermite_midpoint", "refine"]
 
@@ -35,6 +32,21 @@ MAX_DEPTH = 8
 """Bisections of one interval at most: the finest half is ``dt / 256`` long."""
 MAX_CONFIGURATIONS = 20_000
 """Interpolated configurations evaluated per call at most (about 3 s of coal distances)."""
+
+
+class CollisionModel(Protocol):
+    """What the refinement uses of the collision model.
+
+    :class:`weldopt.planning.cell.collision.CollisionModel`, named structurally: that module
+    imports this one.
+    """
+
+    margin: float
+    robot: Any
+
+    def distances(self, q: np.ndarray) -> np.ndarray: ...
+    def swept_bounds(self, qd: np.ndarray, dt: float) -> np.ndarray: ...
+    def pair_bounds(self, dtheta: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
