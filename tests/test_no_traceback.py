@@ -14,6 +14,7 @@ blocking ``open`` would hang it), ``/dev/zero`` as the robot, and Ctrl-C in the 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -182,7 +183,61 @@ def plan_robot(robot: str | bytes) -> Argv:
     return argv
 
 
+@functools.cache
+def _simsys6_urdf() -> str:
+    """The bundled simsys6 written as a URDF (without its companion)."""
+    import tempfile
+
+    from weldopt import load_robot
+
+    with tempfile.TemporaryDirectory() as tmp:
+        return load_robot("simsys6").write_urdf(Path(tmp) / "arm.urdf", companion=False).read_text()
+
+
+_Q2_LIMIT = (
+    '<limit lower="-2.792526803190927" upper="2.792526803190927" velocity="3.0" effort="250.0"/>'
+)
+_CYLINDER = '<collision><origin xyz="0.25 0.0 0.0" rpy="0.0 1.5707963267948966 0.0"/><geometry><cylinder radius="0.04"'
+BAD_URDF = {
+    "origin-1e7": ('<origin xyz="0.5 0.0 0.0"', '<origin xyz="1e7 0.0 0.0"'),
+    "mass-negative": ('<mass value="10.0"/>', '<mass value="-6"/>'),
+    "mesh-scale-zero": (
+        '<link name="link_4">',
+        '<link name="link_4"><collision><geometry><mesh filename="m.stl" scale="0 0 0"/></geometry></collision>',
+    ),
+    "cylinder-radius-negative": (_CYLINDER, _CYLINDER.replace('"0.04"', '"-0.04"')),
+    "axis-zero": ('<axis xyz="0 0 1.0"/>' + _Q2_LIMIT, '<axis xyz="0 0 0"/>' + _Q2_LIMIT),
+    "mimic": (_Q2_LIMIT + "</joint>", _Q2_LIMIT + '<mimic joint="q1"/></joint>'),
+}
+"""simsys6's URDF with one value breaking the robot file's rules: (old, new)."""
+
+
+def _bad_urdf(x: Ctx, case: str) -> str:
+    old, new = BAD_URDF[case]
+    text = _simsys6_urdf()
+    assert old in text, old
+    return x.robot(text.replace(old, new, 1), "arm.urdf")
+
+
+def robot_urdf(case: str) -> Argv:
+    """``weldopt robot ARM.urdf`` of simsys6's URDF with the bad value ``case``."""
+    return lambda x: ["robot", _bad_urdf(x, case)]
+
+
+def plan_urdf(case: str) -> Argv:
+    """``weldopt plan`` of the good task naming simsys6's URDF with the bad value ``case``."""
+
+    def argv(x: Ctx) -> list[str]:
+        r = _bad_urdf(x, case)
+        return ["plan", x.task(GOOD.replace('"simsys6"', f'"{r}"')), "--out", str(x.out)]
+
+    return argv
+
+
 CORPUS = [
+    # --------------------------------------------------------------- a URDF's values
+    *[c(f"robot-urdf-{k}", robot_urdf(k), 1, keep="none") for k in BAD_URDF],
+    *[c(f"plan-urdf-{k}", plan_urdf(k), 1) for k in BAD_URDF],
     # --------------------------------------------------------------- plan: the task file
     c("plan-task-not-utf8", plan(NOT_UTF8), 1),
     c("plan-task-binary", plan(BINARY), 1),

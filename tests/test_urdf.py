@@ -308,3 +308,141 @@ def test_catalogue_robots_with_joint_directions_round_trip_through_urdf(tmp_path
         T = robot.fk(q, "tcp")
         np.testing.assert_allclose(data.oMf[fid].homogeneous, T, atol=1e-12)
         np.testing.assert_allclose(back.fk(q, "tcp"), T, atol=1e-12)
+
+
+# ------------------------------------------------------------ values under the robot file's rules
+_TETRA = (
+    "solid t\n"
+    + "".join(
+        "facet normal 0 0 0\nouter loop\n"
+        + "".join(f"vertex {v}\n" for v in tri)
+        + "endloop\nendfacet\n"
+        for tri in [
+            ("0 0 0", "0.1 0 0", "0 0.1 0"),
+            ("0 0 0", "0 0.1 0", "0 0 0.1"),
+            ("0 0 0", "0 0 0.1", "0.1 0 0"),
+            ("0.1 0 0", "0 0 0.1", "0 0.1 0"),
+        ]
+    )
+    + "endsolid t\n"
+)
+_Q3_ORIGIN = '<origin xyz="0.5 0.0 0.0" rpy="0.0 0.0 0.0"/><axis'
+_Q2_LIMIT = (
+    '<limit lower="-2.792526803190927" upper="2.792526803190927" velocity="3.0" effort="250.0"/>'
+)
+_CYLINDER = '<collision><origin xyz="0.25 0.0 0.0" rpy="0.0 1.5707963267948966 0.0"/><geometry><cylinder radius="0.04" length="0.5"/>'
+_MESH = '<link name="link_4"><collision><geometry><mesh filename="tetra.stl" scale="{s}"/></geometry></collision>'
+
+BAD_VALUES = {
+    "origin-1e7": (
+        _Q3_ORIGIN,
+        _Q3_ORIGIN.replace('"0.5 ', '"1e7 '),
+        "joint[q3].origin",
+        r"1e\+07 is out of range.*MAX_COORDINATE",
+    ),
+    "origin-nan": (
+        _Q3_ORIGIN,
+        _Q3_ORIGIN.replace('"0.5 ', '"nan '),
+        "joint[q3].origin",
+        "must be finite",
+    ),
+    "mass-negative": (
+        '<mass value="10.0"/>',
+        '<mass value="-6"/>',
+        "link[link_2].inertial.mass",
+        "must be > 0, got -6",
+    ),
+    "mass-zero": (
+        '<mass value="10.0"/>',
+        '<mass value="0"/>',
+        "link[link_2].inertial.mass",
+        "must be > 0",
+    ),
+    "mesh-scale-zero": (
+        '<link name="link_4">',
+        _MESH.format(s="0 0 0"),
+        "link[link_4].collision[0].geometry.mesh",
+        "scale='0 0 0': must be > 0",
+    ),
+    "cylinder-radius-negative": (
+        _CYLINDER,
+        _CYLINDER.replace('"0.04"', '"-0.04"'),
+        "link[link_2].collision[0].geometry.cylinder",
+        "radius='-0.04': must be > 0",
+    ),
+    "cylinder-length-zero": (
+        _CYLINDER,
+        _CYLINDER.replace('"0.5"', '"0"'),
+        "link[link_2].collision[0].geometry.cylinder",
+        "length='0': must be > 0",
+    ),
+    "box-size-zero": (
+        _CYLINDER,
+        _CYLINDER.replace('<cylinder radius="0.04" length="0.5"/>', '<box size="0.1 0 0.1"/>'),
+        "link[link_2].collision[0].geometry.box",
+        "must be > 0",
+    ),
+    "sphere-radius-zero": (
+        _CYLINDER,
+        _CYLINDER.replace('<cylinder radius="0.04" length="0.5"/>', '<sphere radius="0"/>'),
+        "link[link_2].collision[0].geometry.sphere",
+        "must be > 0",
+    ),
+    "axis-zero": (
+        '<axis xyz="0 0 1.0"/>' + _Q2_LIMIT,
+        '<axis xyz="0 0 0"/>' + _Q2_LIMIT,
+        "joint[q2].axis",
+        "must be non-zero",
+    ),
+    "axis-not-numbers": (
+        '<axis xyz="0 0 1.0"/>' + _Q2_LIMIT,
+        '<axis xyz="0 z 1"/>' + _Q2_LIMIT,
+        "joint[q2].axis",
+        "expected 3 numbers",
+    ),
+    "mimic": (
+        _Q2_LIMIT + "</joint>",
+        _Q2_LIMIT + '<mimic joint="q1" multiplier="1"/></joint>',
+        "joint[q2].mimic",
+        "'q2' mimics joint 'q1'.*does not support mimic",
+    ),
+}
+
+
+def simsys6_urdf_with(folder: Path, old: str, new: str) -> Path:
+    """The bundled simsys6 as a URDF (with its companion) in ``folder``, ``old`` replaced by ``new``."""
+    path = weldopt.load_robot("simsys6").write_urdf(folder / "arm.urdf")
+    (folder / "tetra.stl").write_text(_TETRA)
+    text = path.read_text()
+    assert old in text, old
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def test_the_unedited_urdf_and_a_good_mesh_scale_load(tmp_path):
+    good = simsys6_urdf_with(tmp_path, '<link name="link_4">', _MESH.format(s="1 2 1"))
+    robot = weldopt.load_robot(good)
+    assert any(s.kind == "mesh" for s in robot.link_shapes)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_VALUES))
+def test_urdf_values_follow_the_robot_files_rules_naming_the_element(tmp_path, case):
+    old, new, field, match = BAD_VALUES[case]
+    path = simsys6_urdf_with(tmp_path, old, new)
+    with pytest.raises(RobotFileError, match=match) as err:
+        weldopt.load_robot(path)
+    assert err.value.field == field and err.value.path == str(path), err.value
+    assert "\n" not in str(err.value)
+
+
+def test_the_robot_file_and_the_urdf_word_a_bound_alike(tmp_path):
+    text = (Path(weldopt.__file__).parents[2] / "robot" / "simsys6.toml").read_text()
+    toml = tmp_path / "arm.toml"
+    toml.write_text(text.replace("d = 0.5", "d = 1e7", 1))
+    with pytest.raises(RobotFileError) as from_toml:
+        weldopt.load_robot(toml)
+    old, new, _, _ = BAD_VALUES["origin-1e7"]
+    with pytest.raises(RobotFileError) as from_urdf:
+        weldopt.load_robot(simsys6_urdf_with(tmp_path, old, new))
+    tail = "1e+07 is out of range: the magnitude must be at most 1000"
+    assert tail in from_toml.value.reason and tail in from_urdf.value.reason

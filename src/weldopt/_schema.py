@@ -198,14 +198,11 @@ class Table:
             x = angle_value(value) if angle else _plain_number(value)
         except ValueError as exc:
             raise self.fail(key, str(exc)) from None
-        if not math.isfinite(x):
-            raise self.fail(key, f"must be finite, got {value!r}")
-        if positive and not x > 0.0:
-            raise self.fail(key, f"must be > 0, got {x:g}")
-        if nonnegative and not x >= 0.0:
-            raise self.fail(key, f"must be >= 0, got {x:g}")
-        if max_abs is not None and abs(x) > max_abs:
-            raise self.fail(key, _too_big(x, max_abs))
+        problem = number_problem(
+            x, positive=positive, nonnegative=nonnegative, max_abs=max_abs, written=value
+        )
+        if problem is not None:
+            raise self.fail(key, problem)
         return x
 
     def string(self, key: str, default: Any = _MISSING, choices: tuple[str, ...] = ()) -> str:
@@ -292,6 +289,38 @@ def as_array(
         idx = tuple(int(i) for i in np.argwhere(np.abs(arr) > max_abs)[0])
         raise fail(f"{_too_big(float(arr[idx]), max_abs)} at index {list(idx)}")
     return arr
+
+
+def number_problem(
+    x: float,
+    *,
+    positive: bool = False,
+    nonnegative: bool = False,
+    max_abs: float | None = None,
+    written: Any = None,
+) -> str | None:
+    """What is wrong with the number ``x`` under a reader's rules, or ``None`` when nothing is.
+
+    The one rule book of the robot file, the task file and the URDF reader: finite, optionally
+    ``> 0`` or ``>= 0``, and at most ``max_abs`` in magnitude (e.g.
+    :data:`~weldopt.ceilings.MAX_COORDINATE` [m]).
+
+    Args:
+        x: The value.
+        positive: It must be > 0.
+        nonnegative: It must be >= 0.
+        max_abs: The largest magnitude allowed.
+        written: The value as written (for the "must be finite" message; default ``x``).
+    """
+    if not math.isfinite(x):
+        return f"must be finite, got {x if written is None else written!r}"
+    if positive and not x > 0.0:
+        return f"must be > 0, got {x:g}"
+    if nonnegative and not x >= 0.0:
+        return f"must be >= 0, got {x:g}"
+    if max_abs is not None and abs(x) > max_abs:
+        return _too_big(x, max_abs)
+    return None
 
 
 def _too_big(x: float, max_abs: float) -> str:

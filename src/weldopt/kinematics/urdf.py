@@ -28,6 +28,7 @@ from weldopt.errors import RobotFileError
 from weldopt.kinematics.mdh import MDHRow, fk_mdh_frames
 from weldopt.kinematics.tool import read_tool
 from weldopt.kinematics.urdf_collision import collision_shapes
+from weldopt.kinematics.urdf_values import check_urdf_values
 from weldopt.kinematics.urdf_write import _unit, companion_path
 
 if TYPE_CHECKING:
@@ -63,7 +64,10 @@ def read_urdf(path: str | Path) -> Robot:
     Raises:
         RobotFileError: The file is unreadable or not a URDF; the chain is not 6 revolute
             joints in series; a joint cannot be written as an MDH row (the joint and the
-            parameter are named); a limit or inertia is unusable; the companion is malformed.
+            parameter are named); a limit or inertia is unusable; a value breaks the robot
+            file's rules (:mod:`weldopt.kinematics.urdf_values`: coordinates within
+            ``MAX_COORDINATE``, masses, radii, lengths and scales > 0, axes non-zero) or a
+            joint mimics another; the companion is malformed.
     """
     import pinocchio as pin
 
@@ -164,6 +168,7 @@ def _check_file(path: Path) -> None:
         raise RobotFileError(
             path, None, f"not a URDF: the root element is <{root.tag}>, not <robot>"
         )
+    check_urdf_values(root, path)
 
 
 def _check_chain(model: pinocchio.Model, path: Path) -> tuple[str, ...]:
