@@ -250,6 +250,11 @@ def run(args: argparse.Namespace) -> int:
             f"job: {order}; cycle {traj.duration:.2f} s (weld {d['weld']:.2f} s, "
             f"air {d['air']:.2f} s)"
         )
+    from weldopt.runs.report import assumed_inertias_line
+
+    line = assumed_inertias_line(task.robot)
+    if line is not None:
+        out.print(line, markup=False)
     for f in outcome.files:
         out.print(f"  wrote {f}")
     status = 0

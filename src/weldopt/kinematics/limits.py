@@ -111,11 +111,19 @@ class LinkInertia:
         com: Centre of mass in the joint frame ``(3,)`` [m].
         inertia: Rotational inertia about the centre of mass, axes of the joint frame,
             ``(3, 3)`` symmetric positive definite [kg m^2].
+        assumed: The robot gives no inertia for this link: this is the placeholder
+            (:meth:`placeholder`), and torques computed with it are assumptions.
     """
 
     mass: float
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.eye(3) * 1e-3)
+    assumed: bool = False
+
+    @classmethod
+    def placeholder(cls) -> LinkInertia:
+        """The inertia of a link the robot gives none for: 1 kg at the joint origin, flagged."""
+        return cls(1.0, assumed=True)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mass) and self.mass > 0.0):

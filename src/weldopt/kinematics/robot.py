@@ -65,7 +65,7 @@ def _pose(T: Any, source: str | Path | None, field: str, name: str) -> np.ndarra
 
 def _default_links(rows: Sequence[MDHRow]) -> tuple[LinkInertia, ...]:
     """Placeholder inertias (1 kg at the joint origin) for robots built without them."""
-    return tuple(LinkInertia(1.0) for _ in rows)
+    return tuple(LinkInertia.placeholder() for _ in rows)
 
 
 class Robot:
@@ -81,6 +81,10 @@ class Robot:
         rows: The MDH rows, one per joint.
         limits: Joint limits.
         links: Inertial parameters of each link.
+        assumed_inertias: Whether any link's inertia is the placeholder
+            (:meth:`LinkInertia.placeholder`: the robot file or URDF gives no mass for it), so
+            that torques are certified against assumed inertias.
+        assumed_inertia_joints: The names of the joints whose links have the placeholder.
         T_flange_tcp: The tool: pose of the TCP in the robot's flange frame as its controller
             defines it, ``(4, 4)`` [m] (what the exports write: KRL ``TOOL_DATA``, RAPID
             ``tooldata``, the URDF's ``tcp`` link).
@@ -163,6 +167,10 @@ class Robot:
             raise RobotFileError(source, "joint.name", "joint names must be unique, one per joint")
         self.joint_names = names
         self.link_shapes = tuple(link_shapes)
+        self.assumed_inertia_joints = tuple(
+            jn for jn, link in zip(names, self.links, strict=True) if link.assumed
+        )
+        self.assumed_inertias = bool(self.assumed_inertia_joints)
         self.model = self._build_model()
         self._data = self.model.createData()
         import pinocchio

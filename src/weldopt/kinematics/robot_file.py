@@ -104,7 +104,7 @@ def _parse(top: Table, path: Path) -> Robot:
             lim[key].append(jt.number(key, default=default, positive=True))
         lt = jt.sub("link", default=None)
         if lt is None:
-            links.append(LinkInertia(1.0))
+            links.append(LinkInertia.placeholder())
         else:
             mass = lt.number("mass", positive=True)
             com = lt.array("com", (3,), default=[0.0, 0.0, 0.0], max_abs=MAX_COORDINATE)

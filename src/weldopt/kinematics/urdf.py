@@ -435,7 +435,7 @@ def _links(
     for k in range(6):
         Y = model.inertias[k + 1]
         if Y.mass <= 0.0:  # no <inertial>: the robot file's placeholder
-            out.append(LinkInertia(1.0))
+            out.append(LinkInertia.placeholder())
             continue
         T_mdh_J = np.linalg.inv(frames[k]) @ data.oMi[k + 1].homogeneous
         Ym = pin.SE3(T_mdh_J[:3, :3], T_mdh_J[:3, 3]).act(Y)

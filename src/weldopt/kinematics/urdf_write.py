@@ -79,7 +79,8 @@ def write_urdf(robot: Robot, path: str | Path, companion: bool = True) -> Path:
     file) and ``tcp`` (the tool ``T_flange_tcp`` from ``flange``, fixed, last), so the tool is
     written relative to the controller's flange, as :func:`weldopt.load_robot` reads it back;
     joints carry the robot's names,
-    position, velocity and effort limits; links carry the inertias and cylinders along the rows.
+    position, velocity and effort limits; links carry the inertias (none for a placeholder,
+    :meth:`~weldopt.kinematics.robot.LinkInertia.placeholder`) and cylinders along the rows.
     The companion holds what URDF cannot: name, gravity, home, acceleration and jerk limits.
 
     Args:
@@ -108,6 +109,8 @@ def write_urdf(robot: Robot, path: str | Path, companion: bool = True) -> Path:
             f'rpy="0 0 0"/><mass value="{_f(link.mass)}"/><inertia ixx="{_f(I[0, 0])}" '
             f'ixy="{_f(I[0, 1])}" ixz="{_f(I[0, 2])}" iyy="{_f(I[1, 1])}" iyz="{_f(I[1, 2])}" '
             f'izz="{_f(I[2, 2])}"/></inertial>\n'
+            if not link.assumed  # a placeholder is written as no <inertial>, read back as one
+            else ""
         )
         nxt = robot.rows[i + 1] if i < 5 else None
         end = (

@@ -15,20 +15,62 @@ from typing import TYPE_CHECKING, Any
 from weldopt.core.trajectory import Phase
 
 if TYPE_CHECKING:
+    from weldopt.kinematics.robot import Robot
     from weldopt.planning.cell.collision import Clearance
     from weldopt.planning.plan import PlanResult, SeamResult
     from weldopt.taskfile import Task
 
-__all__ = ["plan_report", "seam_entry", "closest_approach", "phase_durations"]
+__all__ = [
+    "plan_report",
+    "seam_entry",
+    "closest_approach",
+    "phase_durations",
+    "dynamics_section",
+    "assumed_inertias_line",
+]
+
+ASSUMED_INERTIAS = "torques certified against assumed inertias"
+"""What a plan says when the robot gives no link masses (the CLI's line, the report's note)."""
+
+
+def assumed_inertias_line(robot: Robot) -> str | None:
+    """The line the CLI prints after planning with placeholder inertias, or ``None``.
+
+    ``torques certified against assumed inertias (the robot gives no link masses)``, or, when
+    only some links lack one, ``(... no link mass for joints A5, A6)``.
+    """
+    joints = robot.assumed_inertia_joints
+    if not joints:
+        return None
+    if len(joints) == len(robot.joint_names):
+        return f"{ASSUMED_INERTIAS} (the robot gives no link masses)"
+    return f"{ASSUMED_INERTIAS} (the robot gives no link mass for joints {', '.join(joints)})"
+
+
+def dynamics_section(robot: Robot) -> dict[str, Any]:
+    """``report.json``'s ``dynamics``: whether the torques rest on placeholder inertias."""
+    line = assumed_inertias_line(robot)
+    return {
+        "assumed_inertias": robot.assumed_inertias,
+        "assumed_inertia_joints": list(robot.assumed_inertia_joints),
+        "note": None
+        if line is None
+        else f"{line}: each such link is a 1 kg placeholder at its joint origin; give "
+        "[[joint]] link = {mass, com, inertia} in the robot file, or <inertial> in the URDF",
+    }
 
 
 def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
     """The whole ``report.json`` of a plan."""
     first = result.seams[0]
     report = _path_section(task, first)
+    assumed = task.robot.assumed_inertias
     if result.job is None:
         report["timing"] = first.timed.report()
-        report["verification"] = first.verification.as_dict()
+        report["verification"] = {
+            **first.verification.as_dict(),
+            "torques_assumed_inertias": assumed,
+        }
         report["weld"] = first.weld.as_dict()
     else:
         traj = result.trajectory
@@ -40,11 +82,13 @@ def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
             "seams": [r.timed.report() for r in result.seams],
         }
         report["verification"] = {
-            "seams": [{"seam": r.name, **r.verification.as_dict()} for r in result.seams]
+            "seams": [{"seam": r.name, **r.verification.as_dict()} for r in result.seams],
+            "torques_assumed_inertias": assumed,
         }
         report["job"] = _job_section(result)
         report["collision"] = _collision_section(result)
     report["seams"] = [seam_entry(r, result) for r in result.seams]
+    report["dynamics"] = dynamics_section(task.robot)
     return report
 
 
