@@ -238,6 +238,15 @@ CORPUS = [
     # --------------------------------------------------------------- a URDF's values
     *[c(f"robot-urdf-{k}", robot_urdf(k), 1, keep="none") for k in BAD_URDF],
     *[c(f"plan-urdf-{k}", plan_urdf(k), 1) for k in BAD_URDF],
+    # --------------------------------------------------------------- [timing] home
+    c("plan-home-in-degrees", plan(GOOD + "[timing]\nhome = [0, -90, 90, 0, 90, 0]\n"), 1),
+    c("plan-home-deg-outside", plan(GOOD + "[timing]\nhome_deg = [0, 0, 0, 0, 200, 0]\n"), 1),
+    c("plan-home-deg-1e300", plan(GOOD + "[timing]\nhome_deg = [0, 0, 0, 0, 1e300, 0]\n"), 1),
+    c(
+        "plan-home-and-home-deg",
+        plan(GOOD + "[timing]\nhome = [0, 0, 0, 0, 0, 0]\nhome_deg = [0, 0, 0, 0, 0, 0]\n"),
+        1,
+    ),
     # --------------------------------------------------------------- plan: the task file
     c("plan-task-not-utf8", plan(NOT_UTF8), 1),
     c("plan-task-binary", plan(BINARY), 1),

@@ -376,3 +376,58 @@ def test_a_path_under_a_file_is_not_found(tmp_path):
 def test_a_robot_path_to_dev_zero_is_refused_naming_the_task_field(tmp_path):
     err = _rejected(_write(tmp_path, GOOD.replace('"simsys6"', '"/dev/zero"')), "robot")
     assert "/dev/zero" in str(err) and "character device" in str(err)
+
+
+# ------------------------------------------------------------------ [timing] home_deg
+def _home_task(tmp_path: Path, home: str, robot: str = "simsys6") -> Path:
+    text = GOOD.replace('robot = "simsys6"', f'robot = "{robot}"') + f"[timing]\n{home}\n"
+    return _write(tmp_path, text)
+
+
+def test_home_deg_is_read_in_degrees_and_equals_home_in_radians(tmp_path):
+    deg = load_task(_home_task(tmp_path, "home_deg = [0, -60, 30, 0, -60, 90]"))
+    rad = load_task(_home_task(tmp_path, f"home = {np.radians([0, -60, 30, 0, -60, 90]).tolist()}"))
+    assert np.array_equal(deg.timing.home, rad.timing.home)
+    assert deg.timing.home[5] == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.parametrize(
+    ("robot", "home", "field", "match"),
+    [
+        (
+            "kuka_kr10r1420",
+            "home = [0, -90, 90, 0, 90, 0]",
+            "timing.home",
+            r"joint A2: -90 rad is outside.*look like degrees: write home_deg = \[0, -90, 90, 0, 90, 0\]",
+        ),
+        (
+            "simsys6",
+            "home = [0, 0, 0, 0, 5, 0]",  # 5 deg meant: within the limits as degrees
+            "timing.home",
+            r"joint q5: 5 rad is outside.*look like degrees: write home_deg",
+        ),
+        (
+            "simsys6",
+            "home_deg = [0, -60, 30, 0, -160, 0]",
+            "timing.home_deg",
+            r"joint q5: -160 deg is outside the robot's position limits \[-125, 125\] deg",
+        ),
+        (
+            "simsys6",
+            "home = [0, 0, 0, 0, 0, 0]\nhome_deg = [0, 0, 0, 0, 0, 0]",
+            "timing.home_deg",
+            r"give home \[rad\] or home_deg \[deg\], not both",
+        ),
+    ],
+    ids=["kuka-degrees", "small-degrees", "home-deg-outside", "both"],
+)
+def test_home_errors_name_the_joint_and_suggest_home_deg(tmp_path, robot, home, field, match):
+    with pytest.raises(TaskFileError, match=match) as info:
+        load_task(_home_task(tmp_path, home, robot))
+    assert info.value.field == field
+
+
+def test_a_radian_home_just_past_a_limit_gets_no_degrees_hint(tmp_path):
+    with pytest.raises(TaskFileError, match=r"joint q5: 2.5 rad is outside") as info:
+        load_task(_home_task(tmp_path, "home = [0, -1.2, 0.5, 0, 2.5, 0]"))
+    assert "degrees" not in str(info.value)

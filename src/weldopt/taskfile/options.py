@@ -15,6 +15,7 @@ import numpy as np
 
 from weldopt._schema import Table
 from weldopt.ceilings import MAX_COORDINATE
+from weldopt.core.tolerances import LIMIT_SLACK
 from weldopt.errors import OptionError, TaskFileError
 from weldopt.export.options import ExportOptions
 from weldopt.kinematics.robot import Robot
@@ -92,11 +93,45 @@ def read_branch(t: Table, default: str | None = None) -> str | None:
 
 
 def check_home(t: Table, robot: Robot) -> np.ndarray | None:
-    """``[timing] home``: 6 joint values [rad] within the robot's position limits, or ``None``."""
-    home = t.array("home", (6,), default=None)
-    if home is not None and not robot.limits.within_position(home):
-        raise t.fail("home", "outside the robot's joint position limits")
-    return home
+    """``[timing] home`` [rad] or ``home_deg`` [deg]: 6 joint values in the limits, or ``None``.
+
+    The result is in radians, within the robot's position limits.
+
+    A ``home`` outside the limits that looks like degrees (a value beyond 2 pi, or one beyond pi
+    and the vector within the limits once read as degrees; a radian value just past a limit is
+    not) is answered with a hint to write ``home_deg``. Errors name the joint as the robot
+    names it (``A2`` for the KUKA files, ``q2`` by default).
+    """
+    rad = t.array("home", (6,), default=None)
+    deg = t.array("home_deg", (6,), default=None)
+    if rad is not None and deg is not None:
+        raise t.fail("home_deg", "give home [rad] or home_deg [deg], not both")
+    if rad is None and deg is None:
+        return None
+    key, home = ("home", rad) if deg is None else ("home_deg", np.radians(deg))
+    lim = robot.limits
+    if lim.within_position(home):
+        return home
+    inside = (home >= lim.position_lower - LIMIT_SLACK) & (
+        home <= lim.position_upper + LIMIT_SLACK
+    )
+    j = int(np.flatnonzero(~inside)[0])
+    lo, hi = lim.position_lower[j], lim.position_upper[j]
+    if key == "home_deg":
+        raise t.fail(
+            key,
+            f"joint {robot.joint_names[j]}: {np.degrees(home[j]):g} deg is outside the robot's position "
+            f"limits [{np.degrees(lo):.4g}, {np.degrees(hi):.4g}] deg",
+        )
+    why = (
+        f"joint {robot.joint_names[j]}: {home[j]:g} rad is outside the robot's position "
+        f"limits [{lo:.4g}, {hi:.4g}] rad"
+    )
+    big = float(np.abs(home).max())
+    if big > 2.0 * np.pi or (big > np.pi and lim.within_position(np.radians(home))):
+        values = ", ".join(f"{v:g}" for v in home)
+        why += f"; these look like degrees: write home_deg = [{values}] instead"
+    raise t.fail(key, why)
 
 
 PROCESS_KEYS = ("preflow", "ignition", "crater_fill", "burnback", "postflow")
