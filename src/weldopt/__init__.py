@@ -5,8 +5,8 @@ trajectory: Pinocchio kinematics, closed-form and iterative inverse kinematics, 
 NLP, ruckig time laws, Meshcat playback and a contact simulation.
 """
 
-from __future__ import annotations
-
+# first, before any other import (even __future__'s): the command's Ctrl-C guard while importing
+import weldopt._cli_start  # noqa: F401
 from weldopt.core.rotations import (
     euler_zyx,
     euler_zyx_rate_matrix,

@@ -110,11 +110,16 @@ def entry() -> None:
     """
     import os
 
+    from weldopt._cli_start import release
+
     try:
+        release()  # the import guard's handler (weldopt._cli_start) gives way to Python's
         status = main()
     except Terminated:
         status = EXIT_TERMINATED
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # before main's own handling (building the parser)
+        with contextlib.suppress(Exception):
+            print("weldopt: interrupted", file=sys.stderr)
         status = EXIT_INTERRUPTED
     if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
