@@ -77,7 +77,13 @@ def round_up(x: float, digits: int = 2) -> float:
 
 
 def count_text(n: float) -> str:
-    """A count for a message: ``"400,001"``, or ``"more than 1e+300"`` when it overflowed."""
+    """A count for a message: ``"400,001"``, or ``"more than 1e+300"`` when it overflowed.
+
+    An integer (a grid's exact product of counts) is never turned into a float: beyond 10^18 it
+    is ``"about 1e+360"``.
+    """
+    if isinstance(n, int):  # exact (a grid's product of counts): never converted to a float
+        return f"{n:,}" if n < 10**18 else f"about 1e+{len(str(n)) - 1}"
     return f"{n:,.0f}" if math.isfinite(n) and n < 1e300 else "more than 1e+300"
 
 

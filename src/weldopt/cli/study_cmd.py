@@ -63,7 +63,8 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
         "--workers",
         type=_positive,
         metavar="N",
-        help="worker processes of the embedded cluster (default: the usable cores)",
+        help="worker processes of the embedded cluster (default: the usable cores; at most one "
+        "per core and ~400 MB of memory each)",
     )
     p.add_argument(
         "--keep-best",
@@ -138,6 +139,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.scheduler is not None:
         raise InputError("--workers sizes the embedded cluster; leave it out with --scheduler")
+    if args.workers is not None:
+        from weldopt.study.cluster import check_workers
+
+        check_workers(args.workers)  # before anything is read or started
     out = console()
     err = console(stderr=True)
     study = load_study(args.study)
@@ -146,14 +151,16 @@ def run(args: argparse.Namespace) -> int:
         f"[bold]weldopt study[/]: {study.path} - {study.n_points:,} points ({counts}), "
         f"task {study.task_path}"
     )
-    with progress_bar(err) as bar:
-        state: dict[str, Any] = {}
+    bar = progress_bar(err)
+    state: dict[str, Any] = {}
 
-        def progress(done: int, total: int) -> None:
-            if "id" not in state:
-                state["id"] = bar.add_task("study", total=total, completed=done, first=done)
-            bar.update(state["id"], completed=done)
+    def progress(done: int, total: int) -> None:
+        if "id" not in state:  # started once the cluster is there: an error before is one line
+            bar.start()
+            state["id"] = bar.add_task("study", total=total, completed=done, first=done)
+        bar.update(state["id"], completed=done)
 
+    try:
         result = run_study(
             study,
             args.out,
@@ -162,6 +169,9 @@ def run(args: argparse.Namespace) -> int:
             keep_best=args.keep_best,
             on_progress=progress,
         )
+    finally:
+        if "id" in state:
+            bar.stop()
     n_ok = len(result.ranked)
     out.print(
         f"{n_ok:,} of {len(result.rows):,} points feasible; {result.planned:,} planned in this run, "

@@ -448,7 +448,9 @@ def _clean_debris(folder: Path) -> None:
 
 
 @contextlib.contextmanager
-def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanFolder]:
+def open_plan_folder(
+    path: str | Path, *, force: bool = False, advice: str = REPLACE_ADVICE
+) -> Iterator[PlanFolder]:
     """Open a plan folder for writing: check it, lock it, and clean what a killed run left.
 
     Nothing is created in a folder that is refused. Otherwise the folder (and its parents) is
@@ -461,6 +463,8 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
         path: The folder. It may hold other files than weldopt's: they are left alone.
         force: Replace files with weldopt's names (:data:`~weldopt.runs.manifest.RESERVED`,
             the export files a manifest records) that weldopt did not write.
+        advice: The end of the refusal of such files: what the user can do (a command
+            without ``--force`` gives its own).
 
     Yields:
         The opened folder.
@@ -478,7 +482,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
     if not to_create and not force:
         foreign = foreign_files(folder)
         if foreign:
-            raise foreign_error(folder, foreign)
+            raise foreign_error(folder, foreign, advice)
     created: list[Path] = []
     try:
         for d in to_create:
@@ -497,7 +501,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
         if not force:
             foreign = foreign_files(folder)  # again, now that no other weldopt writes
             if foreign:
-                raise foreign_error(folder, foreign)
+                raise foreign_error(folder, foreign, advice)
         _clean_debris(folder)
         handle = PlanFolder(folder, created, owned)
         yield handle

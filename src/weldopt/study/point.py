@@ -13,7 +13,7 @@ import math
 import re
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -220,6 +220,7 @@ def evaluate_chunk(
     task_path: str,
     paths: Sequence[Sequence[Step]],
     chunk: Sequence[tuple[int, Sequence[float]]],
+    inputs: Mapping[str, str] | None = None,
 ) -> list[tuple[int, dict[str, Any]]]:
     """Evaluate a chunk of points (what a Dask task runs).
 
@@ -228,14 +229,25 @@ def evaluate_chunk(
         task_path: The task file.
         paths: The sweeps' key paths.
         chunk: ``(index, values)`` of each point.
+        inputs: ``{path: SHA-256}`` of the files the points read (:attr:`Study.inputs
+            <weldopt.study.sweep.Study.inputs>`), checked before and after the chunk.
 
     Returns:
         ``(index, row)`` of each point, in the chunk's order.
+
+    Raises:
+        InputsChanged: An input file is not as the study recorded it, before or after the
+            chunk: its rows would come from another robot (or mesh) than the others'.
     """
+    from weldopt.study.inputs import check_inputs
     from weldopt.study.sweep import apply_point
 
+    if inputs:
+        check_inputs(inputs)
     out = []
     for index, values in chunk:
         data = apply_point(task_data, paths, values)
         out.append((index, evaluate_point(data, Path(task_path))))
+    if inputs:
+        check_inputs(inputs)
     return out

@@ -22,6 +22,14 @@ from typing import Any
 from weldopt._io import atomic_path, output_error
 from weldopt.errors import InputError, OutputError, WeldoptError
 from weldopt.runs.folder import LOCK
+from weldopt.study.cluster import (
+    CONNECT_TIMEOUT_S,
+    QUIET_CLUSTER,
+    client_for,
+    local_cluster,
+    usable_cores,
+)
+from weldopt.study.inputs import InputsChanged, absolute_refs, describe_changes
 from weldopt.study.point import RESULT_COLUMNS, evaluate_chunk
 from weldopt.study.sweep import Study
 
@@ -44,16 +52,8 @@ STUDY_PNG = "study.png"
 STATE_DIR = ".weldopt-study"
 BEST_DIR = "best"
 STATE_FORMAT = 1
-CONNECT_TIMEOUT_S = 5.0
-"""How long to try to reach an external scheduler before giving up [s]."""
-
-QUIET_CLUSTER = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.tick.interval": "1s",
-    "distributed.admin.system-monitor.interval": "1s",
-    "distributed.worker.memory.monitor-interval": "1s",
-}
-"""Dask settings of the embedded cluster: its monitors quieter (see :func:`local_cluster`)."""
+BEST_ADVICE = "Move them away, or choose another --out"
+"""What the refusal of a foreign file in ``DIR/best/K`` advises (``study`` has no ``--force``)."""
 
 NUMERIC = ("min_limit_margin", "min_distance_m", "cycle_time_s", "plan_time_s")
 
@@ -162,12 +162,7 @@ def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
             except (OSError, ValueError):
                 recorded = {}
             if recorded.get("digest") != study.digest:
-                raise OutputError(
-                    f"{path}: holds the results of another study (or of this study before its "
-                    f"study or task file changed: recorded {recorded.get('study_file')!r}); "
-                    "choose another --out, or delete the folder to start again",
-                    path=path,
-                )
+                raise _other_study(path, study, recorded)
         elif ours:
             raise OutputError(
                 f"{path}: holds {', '.join(ours)} that weldopt's study did not write (no "
@@ -181,6 +176,7 @@ def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
                 "study_file": str(study.path.resolve()),
                 "keys": list(study.keys),
                 "n_points": study.n_points,
+                "inputs": study.inputs,
             }
             with atomic_path(state) as tmp:
                 tmp.write_text(json.dumps(record, indent=2) + "\n")
@@ -207,6 +203,33 @@ def _open_study_folder(path: Path, study: Study) -> Iterator[_StudyFolder]:
                 path.rmdir()
 
 
+def _other_study(path: Path, study: Study, recorded: dict[str, Any]) -> OutputError:
+    """The refusal of a folder whose state records another study, or other inputs."""
+    again = (
+        f"its results are kept as they are (no row of the other inputs is mixed with a row "
+        f"of these); choose another --out, or delete {path / STATE_DIR} (and {STUDY_CSV}) "
+        "to plan the study again from the start"
+    )
+    old = recorded.get("inputs")
+    same_study = recorded.get("study_file") == str(study.path.resolve())
+    if same_study and isinstance(old, dict):
+        changes = describe_changes(old, study.inputs)
+        if changes:
+            named = ", ".join(
+                f"the {study.input_names.get(p, 'file')} {p} ({how})" for p, how in changes
+            )
+            return OutputError(
+                f"{path}: holds the results of this study planned with other input files: "
+                f"{named} since; {again}",
+                path=path,
+            )
+    return OutputError(
+        f"{path}: holds the results of another study (recorded: "
+        f"{recorded.get('study_file')!r}), or of this one before its files changed; {again}",
+        path=path,
+    )
+
+
 def rank_points(rows: Sequence[dict[str, Any]], rank: Sequence[str]) -> tuple[int, ...]:
     """The indices of the feasible (``ok``) rows, best first by the objective.
 
@@ -228,96 +251,6 @@ def rank_points(rows: Sequence[dict[str, Any]], rank: Sequence[str]) -> tuple[in
 
     ok = [i for i, r in enumerate(rows) if r["status"] == "ok"]
     return tuple(sorted(ok, key=key))
-
-
-def usable_cores() -> int:
-    """The cores this process may run on (the embedded cluster's default worker count)."""
-    if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return os.cpu_count() or 1
-
-
-@contextlib.contextmanager
-def local_cluster(n_workers: int) -> Iterator[Any]:
-    """The embedded cluster: ``n_workers`` worker processes of one thread each, on 127.0.0.1.
-
-    Dask's nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536``
-    (``distributed.nanny.pre-spawn-environ``), to hand freed memory back to the system at once;
-    glibc then also stops raising its mmap threshold, so every array of more than 128 kB (a
-    point's trajectory columns) is mapped and unmapped afresh, which made a point about 40 %
-    slower on a worker than in this process (``bench/README.md``). A study's workers hold
-    little memory: the variable is left unset for them.
-
-    The cluster has no dashboard, so nothing reads what Dask's monitors gather for it: the
-    workers' statistical profiler (a thread sampling the planning thread's stack every 10 ms,
-    taking the GIL each time) is off, and the event-loop tick (20 ms), the system monitor
-    (500 ms) and the nanny's memory monitor (100 ms) run at 1 s (:data:`QUIET_CLUSTER`).
-
-    Both hold for the cluster's whole life, so that a worker the nanny starts again (after one
-    died) gets them too: the settings stay set in this process until the cluster is closed
-    (a nanny keeps a shallow copy of Dask's configuration), and so does the variable's absence
-    (a nanny writes its variables into its own process's environment before it spawns, so
-    after a cluster with Dask's defaults this process has it; it is put back at the end).
-    Its workers ignore Ctrl-C, which the study's process handles
-    (:mod:`weldopt.study.worker_signals`).
-
-    Yields:
-        A started :class:`distributed.LocalCluster`, closed on exit.
-    """
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
-
-    inherited = os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    try:
-        with (
-            dask.config.set(
-                {
-                    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-                    **QUIET_CLUSTER,
-                }
-            ),
-            LocalCluster(
-                n_workers=n_workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            ) as cluster,
-            Client(cluster, set_as_default=False) as client,
-        ):
-            from weldopt.study.worker_signals import IgnoreInterrupt
-
-            client.register_plugin(IgnoreInterrupt())  # kept by the scheduler for new workers
-            yield cluster
-    finally:
-        if inherited is not None:
-            os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
-
-
-@contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
-    from distributed import Client
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(
-                f"cannot reach the Dask scheduler at {scheduler} within {CONNECT_TIMEOUT_S:g} s "
-                f"({type(exc).__name__}: {exc}); start one with 'dask scheduler' (see "
-                "docs/study.md) or leave out --scheduler to run on this machine"
-            ) from None
-        with client:
-            yield client
-        return
-    with (
-        local_cluster(workers or usable_cores()) as cluster,
-        Client(cluster, set_as_default=False) as client,
-    ):
-        yield client
 
 
 def run_study(
@@ -362,10 +295,12 @@ def run_study(
         rows = folder.done()
         points = list(study.points())
         pending = [(i, points[i]) for i in range(len(points)) if i not in rows]
-        progress(len(rows), len(points))
         planned = 0
-        if pending:
-            with _client(scheduler, workers) as client:
+        if not pending:
+            progress(len(rows), len(points))
+        else:
+            with client_for(scheduler, workers) as client:
+                progress(len(rows), len(points))  # once the cluster is there: else no bar
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers or 1)
                 size = chunk_size or max(1, min(25, math.ceil(len(pending) / (4 * n_workers))))
                 chunks = [pending[k : k + size] for k in range(0, len(pending), size)]
@@ -377,6 +312,7 @@ def run_study(
                         str(study.task_path),
                         paths,
                         chunk,
+                        study.inputs,
                         retries=2,
                         pure=False,
                     )
@@ -391,6 +327,8 @@ def run_study(
                     for fut in as_completed(futures, loop=client.loop):
                         try:
                             done = fut.result()
+                        except InputsChanged as exc:
+                            raise InputsChanged(f"{exc} (in {out})") from None
                         except KilledWorker as exc:
                             a, b, m = span[fut.key]
                             raise WeldoptError(
@@ -427,16 +365,12 @@ def run_study(
 
 def _write_best(study: Study, values: Sequence[float], out: Path, k: int) -> Path:
     """Plan one point again into the plan folder ``DIR/best/k`` (its task file kept beside)."""
+    from weldopt.runs.folder import open_plan_folder
     from weldopt.runs.plan import run_plan
     from weldopt.study.toml_out import dumps
     from weldopt.taskfile import load_task
 
-    data = study.point_data(values)
-    ref = data.get("robot")
-    if isinstance(ref, str):  # a robot file relative to the task file: make it absolute
-        candidate = Path(ref) if Path(ref).is_absolute() else study.task_path.parent / ref
-        if candidate.suffix or candidate.exists():
-            data["robot"] = str(candidate.resolve())
+    data = absolute_refs(study.point_data(values), study.task_path)  # robot and mesh files
     task_file = out / STATE_DIR / "best" / f"{k}.toml"
     header = "".join(f"# {key} = {v!r}\n" for key, v in zip(study.keys, values, strict=True))
     with atomic_path(task_file) as tmp:
@@ -445,5 +379,6 @@ def _write_best(study: Study, values: Sequence[float], out: Path, k: int) -> Pat
             f"with\n{header}" + dumps(data)
         )
     folder = out / BEST_DIR / str(k)
-    run_plan(load_task(task_file), folder)
+    with open_plan_folder(folder, advice=BEST_ADVICE) as plan_folder:
+        run_plan(load_task(task_file), plan_folder)
     return folder

@@ -17,7 +17,7 @@ changing the task file's parsed TOML data and building the task from it
 from __future__ import annotations
 
 import copy
-import hashlib
+import dataclasses
 import itertools
 import math
 import re
@@ -32,6 +32,7 @@ from weldopt import ceilings
 from weldopt._schema import Table, read_toml
 from weldopt.ceilings import count_text
 from weldopt.errors import StudyFileError, TaskFileError
+from weldopt.study.inputs import digest_of, file_digest, study_inputs
 
 __all__ = [
     "Sweep",
@@ -81,8 +82,12 @@ class Study:
         task_data: The task file's parsed TOML (never changed; points work on copies).
         sweeps: The sweeps, the first varying slowest in the grid.
         rank: The objective (``-`` in front: lower first), from :data:`RANK_COLUMNS`.
-        digest: SHA-256 of the study file and the task file: a rerun into the same folder
-            resumes only a study with the same digest.
+        digest: SHA-256 over every file a point reads (:attr:`inputs`): a rerun into the
+            same folder resumes only a study with the same digest.
+        inputs: ``{absolute path: SHA-256 of its bytes}`` of the study file, the task file, the
+            robot file (a URDF's companion and meshes too) and the bodies' mesh files
+            (:func:`weldopt.study.inputs.study_inputs`).
+        input_names: ``{absolute path: what it is}`` ("task file", "robot file", ...).
     """
 
     path: Path
@@ -91,6 +96,8 @@ class Study:
     sweeps: tuple[Sweep, ...]
     rank: tuple[str, ...]
     digest: str
+    inputs: dict[str, str] = dataclasses.field(default_factory=dict)
+    input_names: dict[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -180,7 +187,8 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _values(t: Table, key: str) -> tuple[float, ...]:
+def _count(t: Table) -> int:
+    """A sweep's number of values, from its ``range`` count or ``values`` list (nothing built)."""
     has_range, has_values = t.has("range"), t.has("values")
     if has_range == has_values:
         raise t.fail(None, "give either 'range = [lo, hi, count]' or 'values = [...]'")
@@ -188,23 +196,33 @@ def _values(t: Table, key: str) -> tuple[float, ...]:
         raw = t.raw("values")
         if not isinstance(raw, list) or not raw:
             raise t.fail("values", "must be a non-empty list of numbers")
-        if len(raw) > ceilings.MAX_STUDY_POINTS:
-            raise t.fail("values", _too_many(len(raw)))
+        n = len(raw)
+        what = "values"
+    else:
+        raw = t.raw("range")
+        if not isinstance(raw, list) or len(raw) != 3:
+            raise t.fail("range", f"must be [lo, hi, count], got {raw!r}")
+        n = raw[2]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise t.fail("range", f"count must be a positive integer, got {n!r}")
+        what = "range"
+    if n > ceilings.MAX_STUDY_POINTS:
+        raise t.fail(what, _too_many(n))
+    return n
+
+
+def _values(t: Table) -> tuple[float, ...]:
+    """A sweep's values (its count checked by :func:`_count` first)."""
+    if t.has("values"):
+        raw = t.raw("values")
         for i, v in enumerate(raw):
             if not _is_number(v) or not math.isfinite(v):
                 raise t.fail(f"values[{i}]", f"must be a finite number, got {v!r}")
         return tuple(float(v) for v in raw)
-    raw = t.raw("range")
-    if not isinstance(raw, list) or len(raw) != 3:
-        raise t.fail("range", f"must be [lo, hi, count], got {raw!r}")
-    lo, hi, count = raw
+    lo, hi, count = t.raw("range")
     for name, v in (("lo", lo), ("hi", hi)):
         if not _is_number(v) or not math.isfinite(v):
             raise t.fail("range", f"{name} must be a finite number, got {v!r}")
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise t.fail("range", f"count must be a positive integer, got {count!r}")
-    if count > ceilings.MAX_STUDY_POINTS:
-        raise t.fail("range", _too_many(count))
     if count == 1 and lo != hi:
         raise t.fail("range", f"a count of 1 needs lo == hi, got {lo:g} and {hi:g}")
     # 12 significant digits: 0.11, not linspace's 0.10999999999999999
@@ -264,7 +282,7 @@ def load_study(path: str | Path) -> Study:
     tables = top.tables("sweep")
     if not tables:
         raise top.fail("sweep", "a study needs at least one [[sweep]] table")
-    sweeps: list[Sweep] = []
+    found: list[tuple[Table, str, tuple[Step, ...], int]] = []
     for st in tables:
         key = st.string("key")
         try:
@@ -282,20 +300,29 @@ def load_study(path: str | Path) -> Study:
                 f"{type(value).__name__} {_short(value)}); sweep a numeric key, with indices for "
                 "the entries of a list (e.g. 'seam.points[0][1]')",
             )
-        if any(s.path == steps for s in sweeps):
+        if any(f[2] == steps for f in found):
             raise st.fail("key", f"{key!r} is swept twice")
-        sweeps.append(Sweep(key, steps, _values(st, key)))
+        found.append((st, key, steps, _count(st)))
         st.finish()
-    n = math.prod(len(s.values) for s in sweeps)
+    # the grid's size from the counts alone (exact integers), before any value is built
+    n = math.prod(f[3] for f in found)
     if n > ceilings.MAX_STUDY_POINTS:
-        counts = " x ".join(str(len(s.values)) for s in sweeps)
+        counts = " x ".join(str(f[3]) for f in found)
+        if len(found) > 8:
+            counts = (
+                f"{len(found)} sweeps of " + " x ".join(str(f[3]) for f in found[:4]) + " x ..."
+            )
         raise top.fail("sweep", f"the grid of {counts} = {_too_many(n)}")
+    sweeps = [Sweep(key, steps, _values(st)) for st, key, steps, _ in found]
     rank = _rank(top.sub("objective", default=None))
     top.finish()
-    h = hashlib.sha256(path.read_bytes())
-    h.update(b"\0")
-    h.update(task_path.read_bytes())
-    return Study(path, task_path, task_data, tuple(sweeps), rank, h.hexdigest())
+    inputs = {str(path.resolve()): file_digest(path.resolve())}
+    inputs[str(task_path)] = file_digest(task_path)
+    names = {str(path.resolve()): "study file", str(task_path): "task file"}
+    for what, f in study_inputs(task_data, task_path).items():
+        inputs.setdefault(str(f), file_digest(f))
+        names.setdefault(str(f), what)
+    return Study(path, task_path, task_data, tuple(sweeps), rank, digest_of(inputs), inputs, names)
 
 
 def _short(value: Any) -> str:
