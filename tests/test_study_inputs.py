@@ -427,3 +427,34 @@ def test_ctrl_c_while_the_workers_start_prints_one_line(tmp_path: Path) -> None:
         while time.monotonic() < deadline:
             os.killpg(proc.pid, 0)
             time.sleep(0.1)
+
+
+def test_ctrl_c_while_weldopt_is_imported_prints_one_line(tmp_path: Path) -> None:
+    """SIGINT while the command's imports run (NumPy loaded, the command not started yet)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    study_file = _setup(tmp_path)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "weldopt", "study", str(study_file), "--out", str(tmp_path / "o")],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        maps = Path(f"/proc/{proc.pid}/maps")
+        while "numpy" not in maps.read_text():
+            assert proc.poll() is None and time.monotonic() < deadline, "numpy never loaded"
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["weldopt study: interrupted"], err
+    assert not (tmp_path / "o").exists()

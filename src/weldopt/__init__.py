@@ -7,6 +7,7 @@ NLP, ruckig time laws, Meshcat playback and a contact simulation.
 
 from __future__ import annotations
 
+import weldopt._startup  # noqa: F401 - first: Ctrl-C while the command starts (see there)
 from weldopt.core.rotations import (
     euler_zyx,
     euler_zyx_rate_matrix,

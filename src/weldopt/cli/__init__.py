@@ -81,6 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    from weldopt._startup import command_started
+
+    command_started()  # Ctrl-C is the command's from here (it cleans up, then says so)
     try:
         return int(args._run(args) or 0)
     except WeldoptError as exc:
