@@ -271,7 +271,8 @@ def run_study(
         out_dir: The study folder (created).
         scheduler: An existing Dask scheduler (``tcp://HOST:8786``); default an embedded
             ``LocalCluster`` of worker processes on 127.0.0.1.
-        workers: The embedded cluster's worker processes (default: the usable cores).
+        workers: The embedded cluster's worker processes (default: the usable cores; at most
+            :func:`weldopt.study.cluster.max_workers`).
         keep_best: Write the ``K`` best feasible points as plan folders ``DIR/best/1``, ...
         chunk_size: Points per Dask task (default: about four chunks per worker, at most 25).
         plot: Write ``study.png``.
@@ -283,7 +284,12 @@ def run_study(
     Raises:
         OutputError: The folder holds another study or files weldopt did not write, another
             process writes it, or the file system refuses.
-        InputError: The scheduler cannot be reached.
+        OutputError: The folder holds the results of this study planned with other input files
+            (:attr:`Study.inputs <weldopt.study.sweep.Study.inputs>`): the message names them.
+        InputError: The scheduler cannot be reached, or is not a Dask scheduler; ``workers`` is
+            more than this machine takes (:func:`weldopt.study.cluster.check_workers`).
+        InputsChanged: An input file changed while the study ran (the chunks finished before
+            are kept).
         WeldoptError: A chunk's workers died each time it ran (Dask's
             ``distributed.scheduler.allowed-failures``, 3 by default, then it gives up); the
             finished chunks are kept (a rerun plans the rest).

@@ -4,7 +4,7 @@ Ctrl-C in a terminal reaches every process of the foreground group: the ``weldop
 client and the worker processes its local cluster spawned. The client handles it (the finished
 chunks are kept, the cluster is closed, "interrupted" is printed); a worker would print Dask's
 tracebacks of its interrupted event loop. :class:`IgnoreInterrupt`, registered on the embedded
-cluster (:func:`weldopt.study.runner.local_cluster`), makes each worker ignore ``SIGINT``, the
+cluster (:func:`weldopt.study.cluster.local_cluster`), makes each worker ignore ``SIGINT``, the
 ones its nanny starts again included; the workers of an external cluster are left alone.
 """
 
