@@ -155,9 +155,10 @@ def check_inputs(recorded: Mapping[str, str]) -> None:
     changed = changed_inputs(recorded)
     if changed:
         raise InputsChanged(
-            f"{', '.join(changed)} changed while the study ran; its points would mix the "
-            "old and the new file, so the study stopped (the points finished before the edit "
-            "are kept): run it into another --out to plan it with the edited files"
+            f"{', '.join(changed)} changed while the study ran (or differs on a worker's "
+            "machine from the client's); its points would mix the old and the new file, so "
+            "the study stopped (the points finished before are kept): run it into another "
+            "--out to plan it with the edited files"
         )
 
 
