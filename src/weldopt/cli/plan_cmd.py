@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from typing import Any
 
 from weldopt.cli._common import zmq_url
 
@@ -48,8 +50,8 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
         "--export",
         type=targets_argument,
         metavar="TARGETS",
-        help="after planning, export into DIR/export/ as 'weldopt export' does (e.g. all), "
-        "under the same lock",
+        help="also export into DIR/export/ as 'weldopt export' does (e.g. all): the plan and "
+        "its export are committed together, or neither",
     )
     add_export_arguments(p, default=None)
     p.add_argument("--view", action="store_true", help="play the result in Meshcat at the end")
@@ -198,8 +200,26 @@ def run(args: argparse.Namespace) -> int:
         f"robot {task.robot.name})"
     )
     folder = None
+    exported: list[Any] = []
     try:
         with open_plan_folder(args.out, force=args.force) as folder:
+            before_commit: Callable[[Any, Any], None] | None = None
+            if args.export:  # staged beside the plan: one commit, both or neither
+                from weldopt.runs.export import PLAN_EXPORT_ADVICE, stage_plan_export
+                from weldopt.runs.folder import export_entries
+
+                opened = folder
+                opened.refuse_foreign(export_entries(opened.path), PLAN_EXPORT_ADVICE)
+
+                def add_export(staging: Any, planned: Any) -> None:
+                    exported.append(
+                        stage_plan_export(
+                            opened, staging, task, planned.report, args.export, args.tolerance
+                        )
+                    )
+
+                before_commit = add_export
+
             with err.status("planning...") as status:
                 outcome = run_plan(
                     task,
@@ -209,11 +229,8 @@ def run(args: argparse.Namespace) -> int:
                     plot=args.plot,
                     on_stage=lambda m: status.update(f"planning: {m}..."),
                     deg=args.deg,
+                    before_commit=before_commit,
                 )
-            if args.export:  # under the same lock, committed right after the plan
-                from weldopt.runs.export import export_into
-
-                exported = export_into(folder, args.export, args.tolerance)
     except (WeldoptError, KeyboardInterrupt):
         if folder is not None:  # opened: say what the folder holds now
             print(f"weldopt plan: failed; {folder.after_failure()}", file=sys.stderr)
@@ -256,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
     if args.export:
         from weldopt.cli.export_cmd import report_export
 
-        status = report_export(out, exported)
+        status = report_export(out, exported[0])
     if args.view:
         from weldopt.viewer.viewer import serve_and_play
 

@@ -9,7 +9,9 @@ folder ``DIR/.weldopt-tmp-*/export/`` and commit them with
 listed in the plan folder's manifest as ``export/<file>``, like the plan's own.
 
 ``--to X`` replaces only target X's files (:data:`~weldopt.export.write.TARGET_FILES`): the other
-targets' files stay, listed as before. Anything in ``DIR/export/`` that no manifest records (a
+targets' files stay, listed as before. ``weldopt plan --export`` stages its export into the
+plan's own staging folder (:func:`stage_plan_export`): the plan and its export are one commit.
+Anything in ``DIR/export/`` that no manifest records (a
 user's note, an edited ``weld.src``) is foreign: the export is refused, naming it, and nothing
 changes. A new plan into ``DIR`` removes the export in its commit (it was made from the old
 trajectory).
@@ -36,10 +38,20 @@ from weldopt.runs.folder import (
 from weldopt.runs.manifest import export_file
 from weldopt.runs.outputs import has_plan, load_plan_dir
 
-__all__ = ["ExportRun", "EXPORT_ADVICE", "weld_specs", "export_into", "export_plan_folder"]
+__all__ = [
+    "ExportRun",
+    "EXPORT_ADVICE",
+    "PLAN_EXPORT_ADVICE",
+    "weld_specs",
+    "stage_plan_export",
+    "export_into",
+    "export_plan_folder",
+]
 
 EXPORT_ADVICE = "Move them away, then export again"
 """What the refusal of a foreign file in ``DIR/export/`` advises (``export`` has no ``--force``)."""
+PLAN_EXPORT_ADVICE = "Move them away, then plan again (or plan without --export)"
+"""The same for ``weldopt plan --export`` (``--force`` does not cover ``DIR/export/``)."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +101,76 @@ def plan_branches(task: Any, report: dict[str, Any]) -> str | dict[str, str]:
     return {str(s.get("name")): str(s.get("branch", "")) for s in seams if isinstance(s, dict)}
 
 
+def _stage_export(
+    staging: Path,
+    task: Any,
+    trajectory: Any,
+    report: dict[str, Any],
+    targets: tuple[str, ...],
+    tolerance: float,
+) -> tuple[ExportResult, list[str]]:
+    """Write the targets' files into ``staging/export/``; the result and their manifest names."""
+    export = staging / EXPORT_DIR
+    try:
+        export.mkdir()
+    except OSError as exc:
+        raise output_error(export, exc) from None
+    result = write_export(
+        export,
+        targets,
+        task.robot,
+        trajectory,
+        branch=plan_branches(task, report),
+        welds=weld_specs(task, report),
+        tolerance=tolerance,
+        options=task.export,
+        T_world_base=None if task.job is None else task.job.cell.T_world_base,
+    )
+    replaced = {export_file(n) for t in targets for n in TARGET_FILES[t]}
+    written = [export_file(p.name) for p in result.files]
+    stray = sorted(set(written) - replaced)
+    if stray:  # a writer and TARGET_FILES disagree: a bug, never committed
+        raise RuntimeError(f"export wrote {stray}, not among its targets' files {sorted(replaced)}")
+    return result, written
+
+
+def stage_plan_export(
+    folder: PlanFolder,
+    staging: Path,
+    task: Any,
+    report: dict[str, Any],
+    targets: tuple[str, ...],
+    tolerance: float,
+) -> ExportRun:
+    """``weldopt plan --export``: stage the new plan's export beside it, for its one commit.
+
+    Called on the plan's staging folder before :meth:`~weldopt.runs.folder.PlanFolder.commit`
+    (``run_plan(before_commit=...)``): the export is made from the staged ``trajectory.csv``
+    (the bytes ``weldopt export`` would read back) and lands with the plan, or neither does.
+
+    Args:
+        folder: The opened plan folder.
+        staging: The plan's staging folder (holding its ``trajectory.csv``).
+        task: The task planned.
+        report: The plan's ``report.json`` content.
+        targets: Among :data:`~weldopt.export.write.TARGETS`.
+        tolerance: Position tolerance of the controller's interpolation [m].
+
+    Returns:
+        The files the commit will place and the export's result.
+
+    Raises:
+        OutputError: Foreign files in ``DIR/export/`` (naming them): nothing is committed.
+    """
+    from weldopt.core.trajectory import Trajectory
+    from weldopt.runs.files import TRAJECTORY_CSV
+
+    folder.refuse_foreign(export_entries(folder.path), PLAN_EXPORT_ADVICE)
+    trajectory = Trajectory.read_csv(staging / TRAJECTORY_CSV)
+    result, written = _stage_export(staging, task, trajectory, report, targets, tolerance)
+    return ExportRun(files=tuple(folder.path / n for n in written), result=result)
+
+
 def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) -> ExportRun:
     """Export the plan of an opened (locked) plan folder into its ``export/``, in one commit.
 
@@ -110,29 +192,12 @@ def export_into(folder: PlanFolder, targets: tuple[str, ...], tolerance: float) 
     manifest = folder.manifest
     if manifest is None:  # load_plan_dir read one: only when it was replaced meanwhile
         raise InputError(f"{folder.path}: holds no plan; run 'weldopt plan --out {folder.path}'")
-    task = plan.task
-    staging = folder.stage() / EXPORT_DIR
-    try:
-        staging.mkdir()
-    except OSError as exc:
-        raise output_error(staging, exc) from None
-    result = write_export(
-        staging,
-        targets,
-        task.robot,
-        plan.trajectory,
-        branch=plan_branches(task, plan.report),
-        welds=weld_specs(task, plan.report),
-        tolerance=tolerance,
-        options=task.export,
-        T_world_base=None if task.job is None else task.job.cell.T_world_base,
+    staging = folder.stage()
+    result, written = _stage_export(
+        staging, plan.task, plan.trajectory, plan.report, targets, tolerance
     )
     replaced = {export_file(n) for t in targets for n in TARGET_FILES[t]}
-    written = [export_file(p.name) for p in result.files]
-    stray = sorted(set(written) - replaced)
-    if stray:  # a writer and TARGET_FILES disagree: a bug, never committed
-        raise RuntimeError(f"export wrote {stray}, not among its targets' files {sorted(replaced)}")
-    folder.commit(staging.parent, keep=[n for n in manifest.files if n not in replaced])
+    folder.commit(staging, keep=[n for n in manifest.files if n not in replaced])
     return ExportRun(files=tuple(folder.path / n for n in written), result=result)
 
 
@@ -161,5 +226,5 @@ def export_plan_folder(folder: str | Path, targets: tuple[str, ...], tolerance: 
     )
     if foreign:  # refused before the lock is taken, with the export's advice
         raise foreign_error(folder, foreign, EXPORT_ADVICE)
-    with open_plan_folder(folder) as pf:
+    with open_plan_folder(folder, advice=EXPORT_ADVICE) as pf:  # recovers a killed commit
         return export_into(pf, targets, tolerance)

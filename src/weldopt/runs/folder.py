@@ -22,7 +22,8 @@ the files it replaces are first moved into the staging folder, the new ones rena
 then the manifest; the staging folder (with the old files) is removed last. A failure before
 the manifest's rename puts the old files back. A process killed during the swap (a few renames)
 leaves files that do not match the manifest, which readers detect
-(:func:`~weldopt.runs.manifest.verify_files`), and a staging folder that the next writer removes.
+(:func:`~weldopt.runs.manifest.verify_files`), and a staging folder from which the next writer,
+first of all, rolls the commit back or forward (:mod:`weldopt.runs.recovery`).
 
 This module is POSIX-only (``fcntl``).
 """
@@ -31,7 +32,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import signal
 import tempfile
 import threading
@@ -51,7 +51,9 @@ from weldopt.runs.manifest import (
     file_sha256,
     is_plan_file,
     read_manifest,
+    verify_files,
 )
+from weldopt.runs.recovery import BACKUP, recover, remove_path
 
 __all__ = [
     "lock_folder",
@@ -145,7 +147,7 @@ def export_entries(folder: str | Path) -> list[str]:
 
 
 REPLACE_ADVICE = "Move them away, choose another --out, or pass --force to let weldopt replace them"
-"""The advice of :func:`foreign_error` for ``plan`` and ``simulate``."""
+"""The advice of :func:`foreign_error` for ``plan`` and ``simulate`` (which have ``--force``)."""
 
 
 def foreign_error(folder: Path, foreign: list[str], advice: str = REPLACE_ADVICE) -> OutputError:
@@ -183,14 +185,6 @@ def _fsync_dir(folder: Path) -> None:
             os.close(fd)
 
 
-def _remove(path: Path) -> None:
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path, ignore_errors=True)
-    else:
-        with contextlib.suppress(FileNotFoundError):
-            path.unlink()
-
-
 class PlanFolder:
     """A plan folder opened for writing by :func:`open_plan_folder`: locked, checked.
 
@@ -207,6 +201,12 @@ class PlanFolder:
         with contextlib.suppress(InputError):  # not weldopt's: only reached with ``force``
             self.manifest = read_manifest(path)
         self.had_plan = self.manifest is not None
+        self._intact = True
+        if self.manifest is not None:
+            try:
+                verify_files(path, self.manifest)
+            except InputError:
+                self._intact = False
         self._had_simulation = self.manifest is not None and SIMULATION_CSV in self.manifest.files
         self.committed = False
         self._created = created
@@ -233,6 +233,8 @@ class PlanFolder:
         """What the folder holds after a failure: for the message that reports it."""
         if self.committed:
             return f"{self.path} holds the new plan, written before the failure"
+        if not self._intact:
+            return f"{self.path} holds a plan whose files do not match its manifest, as before"
         if self._had_simulation:
             return f"{self.path} still holds the previous plan and its simulation, unchanged"
         if self.had_plan:
@@ -317,7 +319,7 @@ class PlanFolder:
                     path=self.path,
                     files=(d,),
                 )
-        backup = staging / f"{TMP_PREFIX}old"
+        backup = staging / BACKUP
         made: list[Path] = []
         moved: list[str] = []
         placed: list[str] = []
@@ -356,7 +358,7 @@ class PlanFolder:
             for d in subdirs:
                 _fsync_dir(self.path / d)
             _fsync_dir(self.path)
-        _remove(staging)
+        remove_path(staging)
         for d in subdirs:  # an export folder whose files all went
             if not any(n.startswith(f"{d}/") for n in files):
                 with contextlib.suppress(OSError):
@@ -366,7 +368,7 @@ class PlanFolder:
     def _close(self) -> None:
         """Remove the staging folders; when the folder holds no plan, leave no trace in it."""
         for p in self._staging:
-            _remove(p)
+            remove_path(p)
         if self.manifest is None:
             with contextlib.suppress(OSError):
                 (self.path / LOCK).unlink()
@@ -442,18 +444,17 @@ def lock_folder(folder: Path) -> int:
     raise OutputError(f"{folder}: cannot take the lock {lock}", path=folder)
 
 
-def _clean_debris(folder: Path) -> None:
-    for p in folder.glob(f"{TMP_PREFIX}*"):
-        _remove(p)
-
-
 @contextlib.contextmanager
-def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanFolder]:
-    """Open a plan folder for writing: check it, lock it, and clean what a killed run left.
+def open_plan_folder(
+    path: str | Path, *, force: bool = False, advice: str = REPLACE_ADVICE
+) -> Iterator[PlanFolder]:
+    """Open a plan folder for writing: check it, lock it, and recover what a killed run left.
 
     Nothing is created in a folder that is refused. Otherwise the folder (and its parents) is
-    created when missing, ``.weldopt-lock`` is taken for the duration of the ``with`` block, and
-    stale ``.weldopt-tmp-*`` files and folders are removed. On leaving the block the staging
+    created when missing, ``.weldopt-lock`` is taken for the duration of the ``with`` block, and,
+    before anything else, what a killed writer left is recovered
+    (:func:`weldopt.runs.recovery.recover`: an interrupted commit rolled back or forward, stale
+    ``.weldopt-tmp-*`` files and folders removed). On leaving the block the staging
     folders are removed; a folder that holds no plan then is left without the lock file, and
     removed when this call created it and it is empty.
 
@@ -461,6 +462,8 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
         path: The folder. It may hold other files than weldopt's: they are left alone.
         force: Replace files with weldopt's names (:data:`~weldopt.runs.manifest.RESERVED`,
             the export files a manifest records) that weldopt did not write.
+        advice: The end of a refusal's message (:data:`REPLACE_ADVICE` names ``--force``: a
+            command without it passes its own).
 
     Yields:
         The opened folder.
@@ -478,7 +481,7 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
     if not to_create and not force:
         foreign = foreign_files(folder)
         if foreign:
-            raise foreign_error(folder, foreign)
+            raise foreign_error(folder, foreign, advice)
     created: list[Path] = []
     try:
         for d in to_create:
@@ -493,12 +496,12 @@ def open_plan_folder(path: str | Path, *, force: bool = False) -> Iterator[PlanF
     handle = None
     try:
         fd = lock_folder(folder)
+        recover(folder)  # what a killed writer left: rolled back or forward, first of all
         owned, _ = _owned(folder)
         if not force:
             foreign = foreign_files(folder)  # again, now that no other weldopt writes
             if foreign:
-                raise foreign_error(folder, foreign)
-        _clean_debris(folder)
+                raise foreign_error(folder, foreign, advice)
         handle = PlanFolder(folder, created, owned)
         yield handle
     finally:

@@ -209,6 +209,7 @@ def run_plan(
     force: bool = False,
     on_stage: Callable[[str], None] | None = None,
     deg: bool = False,
+    before_commit: Callable[[Path, PlanOutcome], None] | None = None,
 ) -> PlanOutcome:
     """Plan a task and write ``path.csv``, ``trajectory.csv`` and ``report.json`` into ``out_dir``.
 
@@ -235,6 +236,10 @@ def run_plan(
         force: Replace files with weldopt's names that weldopt did not write.
         on_stage: Called with a short description as each stage starts (progress display).
         deg: Also write ``trajectory_deg.csv`` (the same rows in degrees).
+        before_commit: Called with the staging folder (the plan's files written) and the
+            outcome, just before the commit: what it adds there (``plan --export``: the export,
+            :func:`weldopt.runs.export.stage_plan_export`) is committed with the plan, in the
+            one step; when it raises, nothing is committed.
 
     Returns:
         The outcome.
@@ -244,9 +249,9 @@ def run_plan(
         WeldoptError: A stage failed (unreachable, infeasible, solver, limits, bad option).
     """
     if isinstance(out_dir, PlanFolder):
-        return _plan_into(out_dir, task, branch, all_branches, plot, on_stage, deg)
+        return _plan_into(out_dir, task, branch, all_branches, plot, on_stage, deg, before_commit)
     with open_plan_folder(out_dir, force=force) as folder:
-        return _plan_into(folder, task, branch, all_branches, plot, on_stage, deg)
+        return _plan_into(folder, task, branch, all_branches, plot, on_stage, deg, before_commit)
 
 
 def _plan_into(
@@ -257,6 +262,7 @@ def _plan_into(
     plot: bool,
     on_stage: Callable[[str], None] | None,
     deg: bool = False,
+    before_commit: Callable[[Path, PlanOutcome], None] | None = None,
 ) -> PlanOutcome:
     provenance = Provenance.of(task)
     stage = on_stage or (lambda _msg: None)
@@ -286,6 +292,8 @@ def _plan_into(
         plot_tcp_speed(traj, task.robot, task.speed, tmp / PLAN_PLOTS[1])
         names.extend(PLAN_PLOTS)
         names.extend(_weld_plots(task, planned.result, tmp))
+    if before_commit is not None:
+        before_commit(tmp, planned)
     changed = provenance.changed()
     if changed:
         raise InputError(
