@@ -42,3 +42,31 @@ def test_bad_robot_and_bad_paths_exit_1_writing_nothing(tmp_path, capsys):
     (tmp_path / "f").write_text("")
     assert main(["robot", "--urdf", str(tmp_path / "f" / "arm.urdf")]) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_a_users_urdf_or_companion_is_not_replaced_without_force(tmp_path, capsys):
+    """weldopt replaces only a URDF pair it wrote (the companion's first line records both)."""
+    path = tmp_path / "mine.urdf"
+    companion = tmp_path / "mine.urdf.toml"
+    assert main(["robot", "simsys6", "--urdf", str(path)]) == 0
+    first = companion.read_text().splitlines()[0]
+    assert first.startswith("# weldopt: urdf sha256 ") and "companion sha256" in first
+    assert main(["robot", "simsys6", "--urdf", str(path)]) == 0  # its own pair: replaced
+    capsys.readouterr()
+    for edit, victim in (("urdf", path), ("companion", companion), ("alone", path)):
+        assert main(["robot", "simsys6", "--urdf", str(path), "--force"]) == 0
+        capsys.readouterr()
+        if edit == "alone":
+            companion.unlink()
+        else:
+            victim.write_text(victim.read_text() + "<!-- the welder's edit -->\n")
+        before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+        assert main(["robot", "simsys6", "--urdf", str(path)]) == 1
+        cap = capsys.readouterr()
+        assert str(victim) in cap.err and "not written by weldopt" in cap.err
+        assert "--force" in cap.err and "Traceback" not in cap.err and cap.out == ""
+        assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert main(["robot", "simsys6", "--urdf", str(path), "--force"]) == 0
+    assert main(["robot", "simsys6", "--urdf", str(path)]) == 0  # weldopt's pair again
+    assert weldopt.load_robot(path).name == "simsys6"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.urdf", "mine.urdf.toml"]

@@ -27,7 +27,31 @@ def add_parser(sub: argparse._SubParsersAction, name: str) -> argparse.ArgumentP
         help="robot file (TOML or URDF) or bundled robot name (default: simsys6)",
     )
     p.add_argument("--urdf", metavar="FILE", help="write the robot as a URDF file (*.urdf)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="with --urdf: replace FILE and FILE.toml even when weldopt did not write them "
+        "(without it weldopt replaces only a pair it wrote, unchanged since)",
+    )
     return p
+
+
+def _refuse_foreign_urdf(path: str, force: bool) -> None:
+    """Refuse to replace a URDF or companion that weldopt did not write (unless ``force``)."""
+    from weldopt.errors import OutputError
+    from weldopt.kinematics.urdf_write import foreign_urdf_files
+
+    if force or not path.lower().endswith(".urdf"):  # a bad name: write_urdf says so
+        return
+    foreign = foreign_urdf_files(path)
+    if foreign:
+        names = ", ".join(str(p) for p in foreign)
+        raise OutputError(
+            f"{names}: not written by weldopt (or changed since it wrote them); weldopt only "
+            "replaces its own files, so nothing was written. Choose another --urdf FILE, move "
+            "them away, or pass --force to let weldopt replace them",
+            path=foreign[0],
+        )
 
 
 def _opw_line(rows: Sequence[MDHRow]) -> str:
@@ -56,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     written = None
     if args.urdf:  # first: a bad path fails before anything is printed
+        _refuse_foreign_urdf(args.urdf, args.force)
         written = robot.write_urdf(args.urdf)
     out = console()
     out.print(f"[bold]{escape(robot.name)}[/] ({escape(robot.source or 'built in Python')})")

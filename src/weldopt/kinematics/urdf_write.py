@@ -4,11 +4,19 @@ Links ``base_link``, ``link_1`` ... ``link_6`` (link ``i`` is MDH frame ``i``), 
 robot's flange as its controller defines it, ``T_6_flange`` from ``link_6``) and ``tcp`` (the
 tool ``T_flange_tcp`` from ``flange``), fixed joints, ``tcp`` last. Schema:
 ``docs/robot-file.md`` ("URDF").
+
+Ownership (``weldopt robot --urdf FILE``, :func:`foreign_urdf_files`): the companion's first
+line records the SHA-256 of the URDF written with it and of the companion's own remaining text
+(``# weldopt: urdf sha256 <hex>, companion sha256 <hex>``). A pair is weldopt's when that line is
+there and both hashes match the files; anything else at those paths (a user's URDF, a companion
+edited by hand) is not weldopt's and is replaced only with ``--force``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import re
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
@@ -19,7 +27,7 @@ from weldopt._io import atomic_path
 from weldopt.errors import OutputError
 from weldopt.kinematics.mdh import mdh_transform
 
-__all__ = ["write_urdf", "companion_path"]
+__all__ = ["write_urdf", "companion_path", "foreign_urdf_files"]
 
 Robot = Any  # weldopt.kinematics.robot.Robot; not imported (robot imports this module)
 
@@ -131,17 +139,53 @@ def write_urdf(robot: Robot, path: str | Path, companion: bool = True) -> Path:
         f'<child link="tcp"/>{_origin(np.asarray(robot.T_flange_tcp))}</joint>\n'
     )
     parts.append("</robot>\n")
+    urdf = "".join(parts).encode()
     with atomic_path(path) as tmp:
         try:
-            tmp.write_text("".join(parts), encoding="utf-8")
+            tmp.write_bytes(urdf)
         except OSError as exc:
             raise OutputError(f"{path}: cannot write: {exc.strerror or exc}", path=path) from None
-    if companion:
-        _write_companion(robot, companion_path(path))
+        if companion:  # renamed into place just before the URDF
+            _write_companion(robot, companion_path(path), hashlib.sha256(urdf).hexdigest())
     return path
 
 
-def _write_companion(robot: Robot, path: Path) -> None:
+_STAMP = re.compile(rb"# weldopt: urdf sha256 ([0-9a-f]{64}), companion sha256 ([0-9a-f]{64})\n")
+
+
+def _sha256(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def foreign_urdf_files(path: str | Path) -> list[Path]:
+    """Those of a URDF and its companion, present, that weldopt did not write as a pair.
+
+    The companion's first line records both files' SHA-256 (see the module); a URDF without
+    that companion, a companion without a valid line or edited since, or anything that is not a
+    regular file, is foreign.
+    """
+    urdf, comp = Path(path), companion_path(path)
+    present = [p for p in (urdf, comp) if p.exists() or p.is_symlink()]
+    if not present:
+        return []
+    try:
+        text = comp.read_bytes() if comp.is_file() and not comp.is_symlink() else b""
+    except OSError:
+        text = b""
+    line, _, rest = text.partition(b"\n")
+    m = _STAMP.fullmatch(line + b"\n")
+    if m is None or hashlib.sha256(rest).hexdigest() != m.group(2).decode():
+        return present
+    if urdf.exists() or urdf.is_symlink():
+        if urdf.is_symlink() or not urdf.is_file() or _sha256(urdf) != m.group(1).decode():
+            return [urdf]
+    return []
+
+
+def _write_companion(robot: Robot, path: Path, urdf_sha256: str) -> None:
     def nums(a: Any) -> str:
         return "[" + ", ".join(repr(float(v)) for v in a) + "]"
 
@@ -155,10 +199,11 @@ def _write_companion(robot: Robot, path: Path) -> None:
         f"[limits]\n"
         f"acceleration = {nums(lim.acceleration)}\n"
         f"jerk = {nums(lim.jerk)}\n"
-    )
+    ).encode()
+    stamp = f"# weldopt: urdf sha256 {urdf_sha256}, companion sha256 {hashlib.sha256(text).hexdigest()}\n"
     with atomic_path(path) as tmp:
         try:
-            tmp.write_text(text, encoding="utf-8")
+            tmp.write_bytes(stamp.encode() + text)
         except OSError as exc:
             raise OutputError(f"{path}: cannot write: {exc.strerror or exc}", path=path) from None
 
