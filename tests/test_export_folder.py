@@ -151,6 +151,7 @@ def test_a_foreign_file_in_export_is_refused_naming_it_and_nothing_changes(folde
         assert _export(folder, "--to", targets) == 1
         err = capsys.readouterr().err
         assert f"export/{name}" in err and "did not write" in err and "Traceback" not in err
+        assert "--force" not in err  # export has none
         assert snapshot(folder) == before
 
 
@@ -206,10 +207,13 @@ def test_a_rename_refused_mid_commit_puts_the_previous_export_back(folder, monke
     load_plan_dir(folder)
 
 
-def test_export_takes_the_plan_folders_lock(folder):
+def test_export_takes_the_plan_folders_lock(folder, capsys):
     before = snapshot(folder)
     with open_plan_folder(folder):
         assert _export(folder, "--to", "krl") == 1
+    err = capsys.readouterr().err
+    assert "another weldopt process" in err
+    assert "--out" not in err and "--force" not in err  # flags export does not have
     assert snapshot(folder) == before
 
 

@@ -166,6 +166,7 @@ def test_a_plan_killed_at_any_rename_of_its_commit_leaves_one_complete_plan(
             assert left in [old, new], sorted(set(left.items()) ^ set(old.items()))
         except InputError as exc:
             assert "do not match its manifest" in str(exc)
+            assert "killed in the middle of its commit" in str(exc)
         capsys.readouterr()
         fake_planner[0] = True  # a failing re-plan: recovers, fails, and says so truly
         assert main([*argv, "--out", str(folder)]) == 1

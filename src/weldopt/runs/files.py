@@ -13,6 +13,7 @@ __all__ = [
     "TRAJECTORY_DEG_CSV",
     "SIMULATION_DEG_CSV",
     "EXPORT_DIR",
+    "COMMIT_BACKUP",
 ]
 
 PATH_CSV = "path.csv"
@@ -31,3 +32,6 @@ SIMULATION_PLOTS = ("simulation_force.png", "simulation_penetration.png", "simul
 """The PNGs of ``weldopt simulate --plot`` (as in :data:`weldopt.plots.SIMULATION_PLOTS`)."""
 EXPORT_DIR = "export"
 """The sub-folder of ``weldopt export``'s files (their names: :data:`weldopt.export.TARGET_FILES`)."""
+COMMIT_BACKUP = ".weldopt-tmp-old"
+"""The folder, inside a commit's staging folder ``DIR/.weldopt-tmp-*``, that receives the files
+the commit replaces (:mod:`weldopt.runs.recovery`): its presence marks a commit that began."""

@@ -428,7 +428,7 @@ def lock_folder(folder: Path) -> int:
             os.close(fd)
             raise OutputError(
                 f"{folder}: another weldopt process is writing this folder (it holds {lock}); "
-                "wait for it to finish, or choose another --out",
+                "wait for it to finish, or write into another folder",
                 path=folder,
             ) from None
         except OSError as exc:

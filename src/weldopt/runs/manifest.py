@@ -21,6 +21,7 @@ from typing import Any
 
 from weldopt.errors import InputError
 from weldopt.runs.files import (
+    COMMIT_BACKUP,
     EXPORT_DIR,
     PATH_CSV,
     PLAN_PLOTS,
@@ -223,9 +224,16 @@ def verify_files(folder: str | Path, manifest: Manifest) -> None:
             )
             if s
         )
+        if any(folder.glob(f".weldopt-tmp-*/{COMMIT_BACKUP}")):
+            why = (
+                "a weldopt write into it was killed in the middle of its commit; the next "
+                "'weldopt plan', 'simulate' or 'export' into it first puts back one complete "
+                f"plan (the previous one or the new one), e.g. 'weldopt plan --out {folder}'"
+            )
+        else:
+            why = f"the folder was edited; re-run 'weldopt plan --out {folder}'"
         raise InputError(
-            f"{folder}: its files do not match its manifest {MANIFEST} ({what}); the folder was "
-            f"edited, or a write into it was interrupted; re-run 'weldopt plan --out {folder}'"
+            f"{folder}: its files do not match its manifest {MANIFEST} ({what}); {why}"
         )
 
 

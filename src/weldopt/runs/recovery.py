@@ -36,12 +36,12 @@ from pathlib import Path
 
 from weldopt._io import TMP_PREFIX, output_error
 from weldopt.errors import InputError
-from weldopt.runs.files import EXPORT_DIR
+from weldopt.runs.files import COMMIT_BACKUP, EXPORT_DIR
 from weldopt.runs.manifest import MANIFEST, Manifest, file_sha256, read_manifest
 
 __all__ = ["BACKUP", "recover", "remove_path", "interrupted_commits"]
 
-BACKUP = f"{TMP_PREFIX}old"
+BACKUP = COMMIT_BACKUP
 """The folder, inside a staging folder, that receives the files a commit replaces."""
 
 
