@@ -39,7 +39,7 @@ from weldopt.errors import InputError
 from weldopt.runs.files import COMMIT_BACKUP, EXPORT_DIR
 from weldopt.runs.manifest import MANIFEST, Manifest, file_sha256, read_manifest
 
-__all__ = ["BACKUP", "recover", "remove_path", "interrupted_commits"]
+__all__ = ["BACKUP", "recover", "remove_path"]
 
 BACKUP = COMMIT_BACKUP
 """The folder, inside a staging folder, that receives the files a commit replaces."""
@@ -52,15 +52,6 @@ def remove_path(path: Path) -> None:
     else:
         with contextlib.suppress(FileNotFoundError):
             path.unlink()
-
-
-def interrupted_commits(folder: str | Path) -> list[Path]:
-    """The staging folders in ``folder`` of commits that began and did not finish."""
-    return sorted(
-        p.parent
-        for p in Path(folder).glob(f"{TMP_PREFIX}*/{BACKUP}")
-        if p.is_dir() and not p.is_symlink()
-    )
 
 
 def _manifest(folder: Path) -> Manifest | None:
