@@ -185,18 +185,17 @@ def test_a_plan_killed_at_any_rename_of_its_commit_leaves_one_complete_plan(
 def test_an_export_killed_at_any_rename_of_its_commit_leaves_one_complete_export(
     tmp_path, monkeypatch, plans, fake_planner, capsys
 ):
-    a, _, _, _ = plans
+    a, _, _, exported = plans
     template = tmp_path / "template"
-    assert main(["plan", str(a), "--out", str(template)]) == 0
-    assert main(["export", str(template), "--to", "krl", "--tolerance", "0.001"]) == 0
-    (template / "notes.txt").write_text("the welder's own notes\n")
+    shutil.copytree(exported, template)  # A, exported to all targets, and notes.txt
+    (template / "export" / "notes.txt").unlink()  # export refuses a folder with it
     old = snapshot(template)
     clean = tmp_path / "clean"
     shutil.copytree(template, clean)
-    argv = ["--to", "krl,rapid", "--tolerance", "0.0001"]
+    argv = ["--to", "krl,rapid", "--tolerance", "0.001"]
     n = _count_renames(monkeypatch, lambda: main(["export", str(clean), *argv]))
     new = snapshot(clean)
-    assert n == 2 + 3 + 1  # KRL's 2 old files moved away, 3 placed, the manifest
+    assert n == 3 + 3 + 1  # KRL's and RAPID's 3 old files moved away, 3 placed, the manifest
     seen = set()
     for k in range(1, n + 3):
         folder = tmp_path / f"k{k}"
@@ -217,17 +216,16 @@ def test_an_export_killed_at_any_rename_of_its_commit_leaves_one_complete_export
 
 def test_an_export_killed_mid_commit_is_recovered_by_the_next_export(tmp_path, plans):
     """``weldopt export`` itself recovers the folder (it no longer reads it before the lock)."""
-    a, _, _, _ = plans
     folder = tmp_path / "out"
-    assert main(["plan", str(a), "--out", str(folder)]) == 0
-    assert main(["export", str(folder), "--to", "krl", "--tolerance", "0.001"]) == 0
+    shutil.copytree(plans[3], folder)  # A, exported to all targets at 0.1 mm
+    (folder / "export" / "notes.txt").unlink()
     old = snapshot(folder)
-    _killed_at(2, 99, lambda: main(["export", str(folder), "--to", "krl"]))
+    _killed_at(2, 99, lambda: main(["export", str(folder), "--to", "krl", "--tolerance", "0.001"]))
     with pytest.raises(InputError, match="do not match its manifest"):
         load_plan_dir(folder)
-    assert main(["export", str(folder), "--to", "rapid"]) == 0  # rolled back, then exported
+    assert main(["export", str(folder), "--to", "rapid", "--tolerance", "0.001"]) == 0
     snap = snapshot(folder)
-    added = {"export/weld.mod", ".weldopt-manifest.json"}
+    added = {"export/weld.mod", ".weldopt-manifest.json"}  # RAPID's, at 1 mm
     assert {k: v for k, v in snap.items() if k not in added} == {
         k: v for k, v in old.items() if k not in added
     }
@@ -274,3 +272,19 @@ def test_plan_export_is_one_commit(tmp_path, monkeypatch, plans, fake_planner):
     assert main(["plan", str(b), "--out", str(separate)]) == 0
     assert main(["export", str(separate), "--to", "krl"]) == 0
     assert snapshot(folder) == snapshot(separate)  # the same bytes as plan, then export
+
+
+def test_simulate_recovers_a_killed_plan_then_simulates_the_plan_in_force(
+    tmp_path, plans, fake_planner
+):
+    _, b, _, exported = plans
+    folder = tmp_path / "out"
+    shutil.copytree(exported, folder)  # A, its export, the notes
+    old = snapshot(folder)
+    _killed_at(3, 99, lambda: main(["plan", str(b), "--out", str(folder)]))  # before the point
+    assert main(["simulate", "--out", str(folder)]) == 0
+    after = snapshot(folder)
+    assert debris(folder) == []
+    changed = {k for k in set(after) | set(old) if after.get(k) != old.get(k)}
+    assert changed == {"simulation.csv", "report.json", ".weldopt-manifest.json"}
+    assert "a.toml" in load_plan_dir(folder).report["task_file"]  # A's plan, simulated
