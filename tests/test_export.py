@@ -169,7 +169,17 @@ def test_poses_csv_is_fk_of_every_sample(plans, name):
         R = rotation_from_euler_zyx(*np.radians([float(r[c]) for c in ("a_deg", "b_deg", "c_deg")]))
         assert _angle(R, T[k, :3, :3]) < 1e-5
         assert r["phase"] == traj.phase[k] and int(r["arc_on"]) == int(traj.arc_on[k])
-        assert r["branch"] == report["branch"]
+        if task.job is None:
+            assert r["branch"] == report["branch"]
+            continue
+        # a job: each seam's rows carry its own branch, the air moves between seams none
+        branches = {e["name"]: e["branch"] for e in report["seams"]}
+        if traj.phase[k] == "air":
+            assert r["branch"] == ""
+        elif traj.seam[k]:
+            assert r["branch"] == branches[traj.seam[k]]
+        else:  # its approach or retract line
+            assert r["branch"] in branches.values()
 
 
 def test_straight_seam_is_one_lin_and_arc_one_circ(plans):
