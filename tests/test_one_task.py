@@ -3,20 +3,19 @@
 The bundled ``examples/job_cell.toml`` plans, in a cell with a shelf and a clamp, a woven seam
 given by its work and travel angles, an L-shaped seam with a blended corner and a plain seam with
 its own ``[seam.process]`` timeline. Everything is measured here from ``trajectory.csv`` (read
-with :mod:`csv`) by a forward kinematics written in this file from the course arm's MDH table
+with :mod:`csv`) by the forward kinematics of tests/_fk.py (the robot file's MDH rows, read by hand)
 (not weldopt's), and against geometry written here: the seams, the blend arc, the boxes.
 """
 
 from __future__ import annotations
 
-import csv
-import math
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 from tests._export_reader import krl_ops, rapid_ops
+from tests._fk import mdh_fk, read_trajectory
 
 from weldopt.errors import WeldoptError
 from weldopt.runs.plan import plan_task, run_plan
@@ -24,43 +23,15 @@ from weldopt.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
-# The course arm (robot/simsys6.toml): l1 = 0.5 m, l2 = 0.4 m; rows (alpha, d, r), theta = q.
-MDH = [(0.0, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0), (0.0, 0.5, 0.0),
-       (-math.pi / 2, 0.0, 0.4), (math.pi / 2, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0)]  # fmt: skip
 TOOL = 0.2  # the task's straight torch along z6 [m]
 N = np.array([-1.0, 0.0, 0.0])  # the plate's normal (world = frame 0)
 
 
 def fk(q: np.ndarray) -> np.ndarray:
-    """``(K, 4, 4)`` T_0_tcp of ``(K, 6)`` joint rows, MDH: rotX(a) transX(d) rotZ(q) transZ(r)."""
-    K = len(q)
-    T = np.tile(np.eye(4), (K, 1, 1))
-    for j, (a, d, r) in enumerate(MDH):
-        ca, sa = math.cos(a), math.sin(a)
-        c, s = np.cos(q[:, j]), np.sin(q[:, j])
-        A = np.zeros((K, 4, 4))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 3] = c, -s, d
-        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = ca * s, ca * c, -sa, -sa * r
-        A[:, 2, 0], A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa * s, sa * c, ca, ca * r
-        A[:, 3, 3] = 1.0
-        T = T @ A
-    tcp = np.eye(4)
-    tcp[2, 3] = TOOL
-    return T @ tcp
-
-
-def read_trajectory(path: Path) -> dict[str, np.ndarray]:
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-    out = {
-        "t": np.array([float(r["t"]) for r in rows]),
-        "q": np.array([[float(r[f"q{i}"]) for i in range(1, 7)] for r in rows]),
-        "arc": np.array([r["arc_on"] in ("1", "True", "true") for r in rows]),
-        "gas": np.array([r["gas_on"] in ("1", "True", "true") for r in rows]),
-        "phase": np.array([r["phase"] for r in rows]),
-        "seam": np.array([r["seam"] for r in rows]),
-    }
-    return out
+    """``(K, 4, 4)`` T_0_tcp of the course arm with the task's torch (tests/_fk.py)."""
+    T_6_tcp = np.eye(4)
+    T_6_tcp[2, 3] = TOOL
+    return mdh_fk("simsys6", q, T_6_tcp)
 
 
 def angles(T: np.ndarray, tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

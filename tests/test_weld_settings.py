@@ -1,7 +1,7 @@
 """Issue 23, items 2-4: sharp weaves at welders' frequencies, honest messages.
 
 The weaves are measured from ``trajectory.csv`` by the forward kinematics written in
-``tests/test_blend_orientation.py`` (from the robot file's rows), with a crossing counter
+``tests/_fk.py`` (from the robot file's rows), with a crossing counter
 written here; the rounded pattern against a sharp zigzag written here.
 """
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.test_blend_orientation import mdh_fk, read, tool
+from tests._fk import mdh_fk, read, tool
 
 from weldopt.core.weave import Weave
 from weldopt.errors import Infeasible, TaskFileError
