@@ -143,19 +143,6 @@ def test_a_speed_error_reads_as_a_percentage_against_its_tolerance():
     assert "x its limit" in str(Violation("velocity", 2, 1.2, 3.0, 2.5, 1, 0.1))
 
 
-def test_torch_angles_on_a_stopped_corner_say_what_works(tmp_path):
-    p = tmp_path / "task.toml"
-    p.write_text(
-        'robot = "simsys6"\n[seam]\npoints = [[0.55, -0.15, 0.0], [0.55, 0.1, 0.0], '
-        "[0.55, 0.1, 0.2]]\nwork_angle_deg = 0.0\ntravel_angle_deg = 0.0\nspeed = 0.008\n"
-        "step = 0.002\n[workpiece]\nnormal = [-1.0, 0.0, 0.0]\n"
-    )
-    with pytest.raises(TaskFileError, match='corners = "blend"') as ei:
-        load_task(p)
-    assert ei.value.field == "seam.corners" and "use step" not in str(ei.value)
-    assert "90 deg at the corner at waypoint 1" in str(ei.value)
-
-
 def test_an_export_tolerance_wider_than_the_weave_is_an_error(tmp_path, capsys):
     from weldopt.cli import main
 

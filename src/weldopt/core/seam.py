@@ -25,6 +25,7 @@ __all__ = [
     "sample_count",
     "smallest_step",
     "MIN_SEGMENT_LENGTH",
+    "TURN_LENGTH",
 ]
 
 MIN_SEGMENT_LENGTH = 1e-6
@@ -206,6 +207,10 @@ class SeamSamples:
         segment: ``(N,)`` index of the segment each sample belongs to (a shared end point belongs
             to the segment it ends).
         waypoint_sample: ``(M,)`` sample index of each waypoint.
+        turns: ``(i0, i1)`` inclusive sample ranges where the TCP rests at a stopped corner while
+            the torch turns from one leg's frame to the next (torch angles); ``s`` goes on there
+            as a virtual progress (:data:`TURN_LENGTH` per radian), so that the joint path and
+            its time law treat the turn as a piece of its own.
     """
 
     s: np.ndarray
@@ -214,6 +219,7 @@ class SeamSamples:
     tangent: np.ndarray
     segment: np.ndarray
     waypoint_sample: np.ndarray
+    turns: tuple[tuple[int, int], ...] = ()
 
     def __len__(self) -> int:
         return int(self.s.shape[0])
@@ -221,6 +227,11 @@ class SeamSamples:
     def nearest_waypoint(self, sample: int) -> int:
         """Index of the waypoint closest in arc length to ``sample``."""
         return int(np.argmin(np.abs(self.s[self.waypoint_sample] - self.s[sample])))
+
+
+TURN_LENGTH = 0.02
+"""Virtual progress [m] per radian of a torch turning at rest at a stopped corner: at the travel
+speed the torch turns at ``speed / TURN_LENGTH`` [rad/s] (20 mm per radian: 8 mm/s turns 23 deg/s)."""
 
 
 def sample_count(seam: Seam, step: float) -> float:

@@ -155,6 +155,9 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
+REST_TCP_SPEED = 1e-6
+"""A TCP slower than this [m/s] is at rest (the torch may only turn about it)."""
+
 WEAVE_TOLERANCE_SHARE = 0.5
 """The export tolerance must stay below this share of a weave's amplitude (else it is an error)."""
 
@@ -210,7 +213,11 @@ def build_program(
     if not weld_runs or not (weld & moving).any():
         raise InputError("the trajectory has no weld phase (with motion) to export")
     names = trajectory.seam if trajectory.seam is not None else np.full(K, "")
-    _check_states(t, weld, arc, gas, moving)
+    v_tcp = np.zeros(K)
+    if K > 1:
+        step = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.maximum(np.diff(t), 1e-12)
+        v_tcp = np.maximum(np.r_[step, 0.0], np.r_[0.0, step])
+    _check_states(t, weld, arc, gas, moving, v_tcp > REST_TCP_SPEED)
     uses_gas = bool(np.any(arc != gas))
     rests = _runs(~moving)
     if not rests or rests[0][0] != 0 or rests[-1][1] != K - 1:
@@ -270,14 +277,25 @@ def build_program(
 
 
 def _check_states(
-    t: np.ndarray, weld: np.ndarray, arc: np.ndarray, gas: np.ndarray, moving: np.ndarray
+    t: np.ndarray,
+    weld: np.ndarray,
+    arc: np.ndarray,
+    gas: np.ndarray,
+    moving: np.ndarray,
+    tcp_moving: np.ndarray | None = None,
 ) -> None:
-    """The timeline the programs can write: arc on exactly while welding, I/O only at rest."""
+    """The timeline the programs can write: arc on exactly while welding, I/O only at rest.
+
+    ``tcp_moving`` ``(K,)``: whether the TCP itself moves; the torch may turn at rest with the
+    arc off (a stopped corner's turn with ``corner_arc = "off"``).
+    """
+    if tcp_moving is None:
+        tcp_moving = moving
     bad = np.flatnonzero(arc & ~weld)
     if len(bad):
         k = int(bad[0])
         raise InputError(f"the arc is on outside the weld phase at sample {k} (t = {t[k]:.4f} s)")
-    bad = np.flatnonzero(weld & moving & ~arc)
+    bad = np.flatnonzero(weld & moving & ~arc & tcp_moving)  # a turn at rest may be arc off
     if len(bad):
         k = int(bad[0])
         raise InputError(

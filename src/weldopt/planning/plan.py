@@ -41,6 +41,10 @@ if TYPE_CHECKING:
 
 __all__ = ["SeamStatus", "SeamResult", "PlanResult", "plan_one_seam", "plan_seams", "NLPProvider"]
 
+TURN_WINDOW = 1e-5
+"""Half-width [m] of progress around a stopped corner left out of the nominal angle check: the
+TCP rests there while the torch turns from one leg's frame to the next (its angles change)."""
+
 NLPProvider = Callable[["SeamSamples", int], "SeamNLP"]
 """``nlp(samples, clearance_slots)`` gives a built seam NLP for a seam's samples (a cache)."""
 
@@ -292,7 +296,8 @@ def _weld_check(
         steady=timed.cruise_windows,
         frame="tcp",
         tcp=timed.tcp,
-        windows=[(w.s0, w.s1) for w in spec.orientation_windows],
+        windows=[(w.s0, w.s1) for w in spec.orientation_windows]
+        + [(s - TURN_WINDOW, s + TURN_WINDOW) for s in spec.corner_progress],
     )
 
 

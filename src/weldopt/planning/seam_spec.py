@@ -21,7 +21,7 @@ from weldopt.core.blend import (
     frame_tangents,
     orientation_windows,
 )
-from weldopt.core.seam import Arc, Line, Seam, SeamSamples, discretize
+from weldopt.core.seam import TURN_LENGTH, Arc, Line, Seam, SeamSamples, discretize
 from weldopt.core.torch_angles import TorchAngles
 from weldopt.core.weave import Weave, weave_samples
 from weldopt.planning.seam.timeline import TimingOptions
@@ -39,6 +39,87 @@ class Corners(StrEnum):
     """It comes to rest at the corner; each piece is timed like a whole seam."""
     BLEND = "blend"
     """The corner is replaced by a tangent arc of ``blend_radius``; the travel speed is held."""
+
+
+TURN_TOL = 1e-3
+"""A join turning more than this [rad] is a corner where the torch turns at rest (as the time
+law's corners, :data:`weldopt.planning.seam.travel_speed.CORNER_ANGLE_TOL`)."""
+
+TURN_STEP = 0.025
+"""Largest turn of the torch between two samples of a turn at rest [rad]."""
+
+
+def _turn_angle(u: np.ndarray, w: np.ndarray) -> float:
+    return float(np.arctan2(np.linalg.norm(np.cross(u, w)), float(np.dot(u, w))))
+
+
+def with_corner_turns(samples: SeamSamples, torch: TorchAngles, normal: np.ndarray) -> SeamSamples:
+    """The samples with the torch's turn at rest inserted at each stopped corner.
+
+    At a corner sample (a waypoint where the segment changes and the direction turns) the torch
+    holds the incoming leg's frame; samples at the same position follow, the frame turned about
+    the corner's axis by equal steps of at most :data:`TURN_STEP` up to the outgoing leg's.
+    Their ``s`` goes on by :data:`~weldopt.core.seam.TURN_LENGTH` per radian (a virtual
+    progress), and every later sample's with it; ``turns`` records each turn's samples.
+    """
+    seg = np.asarray(samples.segment)
+    corners = []
+    for j in np.flatnonzero(seg[1:] != seg[:-1]):  # j: the corner sample (ends its segment)
+        if _turn_angle(samples.tangent[j], samples.tangent[j + 1]) > TURN_TOL:
+            corners.append(int(j))
+    if not corners:
+        return samples
+    pieces: dict[str, list[np.ndarray]] = {"s": [], "p": [], "R": [], "t": [], "seg": []}
+    turns: list[tuple[int, int]] = []
+    start: int = 0
+    count: int = 0
+    shift = 0.0
+    for k in corners:
+        sl = slice(start, k + 1)
+        pieces["s"].append(samples.s[sl] + shift)
+        for key, src in (("p", samples.p), ("R", samples.R), ("t", samples.tangent), ("seg", seg)):
+            pieces[key].append(src[sl])
+        count += k + 1 - start
+        u, w = samples.tangent[k], samples.tangent[k + 1]
+        angle = _turn_angle(u, w)
+        m = max(2, int(np.ceil(angle / TURN_STEP - 1e-9)))
+        axis = np.cross(u, w)
+        axis = axis / np.linalg.norm(axis)
+        phi = angle * np.arange(1, m + 1) / m
+        c, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        frame = u * c + np.cross(axis, u) * sn + axis * float(axis @ u) * (1.0 - c)
+        R = torch.orientations(frame, normal)
+        s_k = samples.s[k] + shift
+        pieces["s"].append(s_k + TURN_LENGTH * phi)
+        pieces["p"].append(np.repeat(samples.p[k][None], m, axis=0))
+        pieces["R"].append(R)
+        pieces["t"].append(frame)  # the torch's frame turns: its tangent with it
+        pieces["seg"].append(np.full(m, seg[k]))
+        turns.append((count - 1, count - 1 + m))
+        count += m
+        shift += TURN_LENGTH * angle
+        start = k + 1
+    sl = slice(start, len(samples))
+    pieces["s"].append(samples.s[sl] + shift)
+    for key, src in (("p", samples.p), ("R", samples.R), ("t", samples.tangent), ("seg", seg)):
+        pieces[key].append(src[sl])
+    # the waypoints after each corner move by the turns inserted before them
+    orig = np.asarray(samples.waypoint_sample)
+    wps = orig.copy()
+    for i, k in enumerate(corners):
+        wps[orig > k] += turns[i][1] - turns[i][0]
+    out = SeamSamples(
+        s=np.concatenate(pieces["s"]),
+        p=np.concatenate(pieces["p"]),
+        R=np.concatenate(pieces["R"]),
+        tangent=np.concatenate(pieces["t"]),
+        segment=np.concatenate(pieces["seg"]),
+        waypoint_sample=wps,
+        turns=tuple(turns),
+    )
+    for a in (out.s, out.p, out.R, out.tangent, out.segment, out.waypoint_sample):
+        a.setflags(write=False)
+    return out
 
 
 def reversed_seam(seam: Seam) -> Seam:
@@ -116,7 +197,26 @@ class SeamSpec:
             out = dataclasses.replace(out, R=R)
         if self.weave is not None:
             out = weave_samples(out, self.weave, self.speed, self.normal)
+        if self.torch is not None and self.timing.corners == Corners.STOP:
+            out = with_corner_turns(out, self.torch, self.normal)
         return out
+
+    @property
+    def corner_progress(self) -> tuple[float, ...]:
+        """Arc length [m] (of the seam as written) of each corner where the torch turns at rest.
+
+        With torch angles and ``corners = "stop"``: every join of two segments whose directions
+        differ (the weld check leaves the turns out of the nominal angles).
+        """
+        if self.torch is None or self.timing.corners != Corners.STOP:
+            return ()
+        out, s = [], 0.0
+        segs = self.seam.segments
+        for k in range(1, len(segs)):
+            s += segs[k - 1].length
+            if _turn_angle(segs[k - 1].tangent(np.ones(1))[0], segs[k].tangent(np.zeros(1))[0]) > TURN_TOL:
+                out.append(s)
+        return tuple(out)
 
     @property
     def orientation_windows(self) -> tuple[OrientationWindow, ...]:

@@ -146,7 +146,7 @@ def read_timing(t: Table | None, robot: Robot, process: Table | None = None) -> 
     if t is None:
         t = Table({}, process.path if process else None, "timing", TaskFileError)
     if process is not None:
-        for k in PROCESS_KEYS:  # all five are known keys (a misspelt one is told about them all)
+        for k in (*PROCESS_KEYS, "corner_arc"):  # known keys (a misspelt one is told them all)
             process.raw(k, default=None)
     d = TimingOptions()
     home = check_home(t, robot)
@@ -169,6 +169,7 @@ def read_timing(t: Table | None, robot: Robot, process: Table | None = None) -> 
             orientation_zone=t.number(
                 "orientation_zone", default=d.orientation_zone, positive=True
             ),
+            corner_arc=_corner_arc(process, d.corner_arc),
             **{
                 k: (process.number(k, default=0.0, nonnegative=True) if process else 0.0)
                 for k in ("preflow", "burnback", "postflow")
@@ -186,15 +187,28 @@ def read_process(process: Table, base: TimingOptions) -> TimingOptions:
     import dataclasses
 
     names = {"ignition": "dwell_start", "crater_fill": "dwell_end"}
-    for k in PROCESS_KEYS:  # all five are known keys (a misspelt one is told about them all)
+    for k in (*PROCESS_KEYS, "corner_arc"):  # known keys (a misspelt one is told them all)
         process.raw(k, default=None)
     changes: dict[str, Any] = {
         names.get(k, k): process.number(k, nonnegative=True)
         for k in PROCESS_KEYS
         if process.has(k)
     }
+    if process.has("corner_arc"):
+        changes["corner_arc"] = _corner_arc(process, base.corner_arc)
     process.finish()
     return dataclasses.replace(base, **changes)
+
+
+def _corner_arc(process: Table | None, default: bool) -> bool:
+    """``[process] corner_arc``: ``"on"`` or ``"off"`` (the arc while the torch turns at a stop).
+
+    ``"on"``: the arc stays on while the torch turns at rest at a stopped corner; ``"off"``: it
+    goes off for the turn.
+    """
+    if process is None or not process.has("corner_arc"):
+        return default
+    return process.string("corner_arc", choices=("on", "off")) == "on"
 
 
 def _alias(t: Table, old: str, process: Table | None, new: str) -> float:

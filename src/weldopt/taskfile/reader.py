@@ -247,8 +247,6 @@ def _spec(
         assert w.torch is not None
         R = w.torch.orientations(seam.segments[0].tangent(np.zeros(1)), normal)[0]
     written = seam
-    if w.torch is not None and timing.corners == "stop":
-        _refuse_turn_at_rest(w, seam)
     blends: tuple[BlendCorner, ...] = ()
     if timing.corners == "blend":
         try:
@@ -275,32 +273,6 @@ def _spec(
         written=written,
         branch=w.branch,
     )
-
-
-def _refuse_turn_at_rest(w: WrittenSeam, seam: Seam) -> None:
-    """Torch angles on a polyline that stops at its corners: the torch would turn at once.
-
-    The torch's frame follows the seam's tangent, which turns at a corner in no travel: no
-    step can follow it (the hint of the sample spacing would never work). Until a turn at rest
-    is planned, say what works: blend the corner (the torch turns over its orientation window),
-    or give the orientation as a matrix (held along the whole seam).
-    """
-    import math
-
-    segs = seam.segments
-    for i in range(1, len(segs)):
-        u = segs[i - 1].tangent(np.ones(1))[0]
-        v = segs[i].tangent(np.zeros(1))[0]
-        turn = math.degrees(math.atan2(float(np.linalg.norm(np.cross(u, v))), float(u @ v)))
-        if turn > 0.06:
-            raise w.table.fail(
-                "corners",
-                f"the seam turns by {turn:.4g} deg at the corner at waypoint {i} and its torch "
-                "is given by its angles, which follow the seam: with corners = \"stop\" the torch "
-                "would have to turn at once at the corner, which no step can follow. Use "
-                'corners = "blend" with a blend_radius (the torch then turns over its '
-                "orientation window, orientation_zone), or give the orientation as a matrix",
-            )
 
 
 def _process_field(w: WrittenSeam, top: Table) -> Callable[[str], str]:

@@ -78,6 +78,9 @@ class TimingOptions:
             with torch angles, the torch turns from one leg's frame to the next over the
             window centred on the arc (:func:`weldopt.core.blend.orientation_windows`), with
             continuous rate, acceleration and jerk; the position stays on the arc.
+        corner_arc: ``[process]``: with torch angles and ``corners = "stop"`` the torch turns at
+            rest at each corner; ``True``: the arc stays on through the turn, ``False``: it goes
+            off for the turn (the gas stays on) and strikes again at rest after it.
     """
 
     dt: float = 0.004
@@ -93,6 +96,7 @@ class TimingOptions:
     burnback: float = 0.0
     postflow: float = 0.0
     orientation_zone: float = ORIENTATION_ZONE
+    corner_arc: bool = True
 
     def __post_init__(self) -> None:
         """The options' range rules (the task reader names the file and field).
@@ -344,6 +348,7 @@ def time_parametrize(
         preflow=options.preflow,
         burnback=options.burnback,
         postflow=options.postflow,
+        corner_arc=options.corner_arc,
     )
     traj = sample_timeline(timeline, t_end, dt, q_home)
     tcp = robot.fk_explicit(traj.q, frame)
@@ -432,18 +437,25 @@ def _seam_laws(
 ) -> list[PathTimeLaw]:
     """The time law of every seam piece at the checked travel speed."""
     seam_paths = travel.pieces
+    welded = [p for n, p in enumerate(seam_paths) if not travel.is_turn(n)]
     laws = []
-    for seam_path, sp in zip(seam_paths, travel.piece_limits, strict=True):
+    for n, (seam_path, sp) in enumerate(zip(seam_paths, travel.piece_limits, strict=True)):
+        if travel.is_turn(n):  # from rest to rest, at most at the travel speed (virtual progress)
+            v = min(travel.speed, sp.speed * (1.0 - 1e-9))
+            laws.append(time_path(seam_path, lim, v, what="corner turn speed", limit=sp))
+            continue
         try:
             laws.append(time_path(seam_path, lim, travel.speed, what="travel speed", limit=sp))
         except Infeasible as exc:
             if exc.feasible is None:  # not a speed-too-high failure
                 raise
-            raise with_held_speed(exc, seam_paths, robot_limits) from None
-    short = [law for law in laws if not law.cruise_reached]
+            raise with_held_speed(exc, welded, robot_limits) from None
+    short = [
+        law for n, law in enumerate(laws) if not law.cruise_reached and not travel.is_turn(n)
+    ]
     if short and short_seam == "error":
         law = min(short, key=lambda lw: lw.peak_speed / travel.speed)
-        held = held_speed(seam_paths, robot_limits)
+        held = held_speed(welded, robot_limits)
         raise Infeasible(
             f"travel speed {travel.speed:g} m/s cannot be held on the {law.path.label} "
             f"({law.path.length * 1e3:.4g} mm long): the jerk-limited ramps up to it and down "

@@ -81,7 +81,10 @@ def seam_pieces(
             t_in, t_out = samples.tangent[k], samples.tangent[k + 1]
         if _angle(t_in, t_out) > angle_tol:
             cuts.append(int(k))
+    for i0, i1 in samples.turns:  # a turn at rest is a piece of its own: from rest to rest
+        cuts += [i0, i1]
     cuts.append(len(seg) - 1)
+    cuts = sorted(set(cuts))
     return [(cuts[i], cuts[i + 1]) for i in range(len(cuts) - 1) if cuts[i + 1] > cuts[i]]
 
 
@@ -105,12 +108,20 @@ class TravelSpeed:
         pieces: The joint paths of the seam pieces (split at the corners), in order.
         piece_limits: The highest constant speed of each piece and where it binds.
         limit: The lowest of them (the seam's highest feasible travel speed).
+        turns: Per piece: whether it is a torch's turn at rest at a corner (its path parameter
+            the virtual progress of :data:`~weldopt.core.seam.TURN_LENGTH`; timed from rest to
+            rest at most at the travel speed, not held to it).
     """
 
     speed: float
     pieces: tuple[JointPath, ...]
     piece_limits: tuple[SpeedLimit, ...]
     limit: SpeedLimit
+    turns: tuple[bool, ...] = ()
+
+    def is_turn(self, n: int) -> bool:
+        """Whether piece ``n`` is a turn at rest."""
+        return bool(self.turns) and self.turns[n]
 
 
 def check_travel_speed(
@@ -148,22 +159,26 @@ def check_travel_speed(
     s_path = np.asarray(samples.s if s is None else s, dtype=float)
     q_path = np.asarray(q, dtype=float)
     pieces = seam_pieces(samples, seam)
+    turn_ranges = set(samples.turns)
+    turns = tuple((i0, i1) in turn_ranges for i0, i1 in pieces)
+
+    def label(n: int, i0: int, i1: int) -> str:
+        if turns[n]:
+            return f"corner turn {sum(turns[:n])} (samples {i0}-{i1})"
+        return f"seam piece {n} (samples {i0}-{i1})" if len(pieces) > 1 else "seam"
+
     seam_paths = tuple(
-        JointPath(
-            s_path[i0 : i1 + 1],
-            q_path[i0 : i1 + 1],
-            first_sample=i0,
-            label=f"seam piece {n} (samples {i0}-{i1})" if len(pieces) > 1 else "seam",
-        )
+        JointPath(s_path[i0 : i1 + 1], q_path[i0 : i1 + 1], first_sample=i0, label=label(n, i0, i1))
         for n, (i0, i1) in enumerate(pieces)
     )
     limits_sp = tuple(speed_limit(p, limits) for p in seam_paths)
-    worst_piece = min(range(len(seam_paths)), key=lambda n: limits_sp[n].speed)
+    travel = [n for n in range(len(seam_paths)) if not turns[n]]  # turns are not held to it
+    worst_piece = min(travel, key=lambda n: limits_sp[n].speed)
     worst = limits_sp[worst_piece]
     if speed > worst.speed * (1.0 + 1e-12):
         exc = infeasible_speed("travel speed", speed, worst, limits, seam_paths[worst_piece])
-        raise with_held_speed(exc, seam_paths, limits)
-    return TravelSpeed(float(speed), seam_paths, limits_sp, worst)
+        raise with_held_speed(exc, [seam_paths[n] for n in travel], limits)
+    return TravelSpeed(float(speed), seam_paths, limits_sp, worst, turns)
 
 
 def held_speed(paths: Sequence[JointPath], limits: JointLimits) -> float:

@@ -32,7 +32,7 @@ class SegmentTiming:
     Attributes:
         name: ``"move to stand-off"``, ``"approach line"``, ``"dwell start"``, ``"seam piece 0"``,
             ``"corner 0"``, ``"dwell end"``, ``"retract line"``, ``"move home"``.
-        kind: ``"joint_move"``, ``"line"``, ``"seam"`` or ``"hold"``.
+        kind: ``"joint_move"``, ``"line"``, ``"seam"``, ``"turn"`` (the torch turning at rest at a corner) or ``"hold"``.
         phase: One of :data:`weldopt.core.trajectory.PHASES`.
         arc_on: True when the arc is on during the segment.
         t_start: [s].
@@ -189,6 +189,7 @@ def build_timeline(
     preflow: float = 0.0,
     burnback: float = 0.0,
     postflow: float = 0.0,
+    corner_arc: bool = True,
 ) -> tuple[list[Piece], float]:
     """The segments in order, with grid-aligned rests, and the end time [s].
 
@@ -206,6 +207,9 @@ def build_timeline(
         preflow: ``[process]`` gas before the arc, at rest on the seam start [s].
         burnback: ``[process]`` arc off, gas on, at rest on the seam end, after the crater fill [s].
         postflow: ``[process]`` gas after the burnback, at rest [s].
+        corner_arc: ``[process] corner_arc``: whether the arc stays on while the torch turns at
+            rest at a stopped corner (else it goes off for the turn, the gas on, and strikes again
+            at rest after it).
     """
 
     def grid_up(t: float) -> float:
@@ -237,23 +241,28 @@ def build_timeline(
         t1 = grid_up(t + dwell_start)
         timeline.append(hold_piece("dwell start", "weld", True, t, t1, q_path[0], float(s_path[0])))
         t = t1
+    turns = 0
     for n, law in enumerate(seam_laws):
         i0 = law.path.first_sample
         i1 = i0 + len(law.path.s) - 1
         seam_s = (lambda lw: lambda tau: lw.s_state(tau)[0])(law)
+        turn = law.path.label.startswith("corner turn")  # the torch turns at rest at a corner
+        arc = corner_arc or not turn
         timeline.append(
             law_piece(
-                f"seam piece {n}",
-                "seam",
+                law.path.label.split(" (")[0] if turn else f"seam piece {n - turns}",
+                "turn" if turn else "seam",
                 "weld",
-                True,
+                arc,
                 t,
                 law,
                 seam_s,
                 first_sample=i0,
                 last_sample=i1,
+                **({} if arc else {"gas_on": True}),
             )
         )
+        turns += turn
         t_stop = t + law.duration
         last = n == len(seam_laws) - 1
         t1 = max(grid_up(t_stop + (dwell_end if last else 0.0)), t_stop)
