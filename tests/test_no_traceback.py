@@ -234,7 +234,57 @@ def plan_urdf(case: str) -> Argv:
     return argv
 
 
+WOVEN = (
+    GOOD.replace("step = 0.002", "step = 0.0002")
+    + '[seam.weave]\npattern = "zigzag"\namplitude = 0.002\nfrequency = 1.0\n'
+)
+ANGLED_L = """\
+robot = "simsys6"
+[seam]
+points = [[0.55, -0.15, 0.0], [0.55, 0.1, 0.0], [0.55, 0.1, 0.2]]
+work_angle_deg = 0.0
+travel_angle_deg = 0.0
+speed = 0.008
+step = 0.002
+[workpiece]
+normal = [-1.0, 0.0, 0.0]
+"""
+
 CORPUS = [
+    # --------------------------------------------------------------- issue 23: welders' settings
+    c("plan-weave-rounding-0.6", plan(WOVEN + "rounding = 0.6\n"), 1),
+    c("plan-weave-rounding-nan", plan(WOVEN + "rounding = nan\n"), 1),
+    c(
+        "plan-weave-rounding-on-a-sine",
+        plan(WOVEN.replace('"zigzag"', '"sine"') + "rounding = 0.2\n"),
+        1,
+    ),
+    c(
+        "plan-orientation-zone-2-m",
+        plan(
+            ANGLED_L + '[timing]\ncorners = "blend"\nblend_radius = 0.005\norientation_zone = 2.0\n'
+        ),
+        1,
+    ),
+    c(
+        "plan-orientation-zone-negative",
+        plan(
+            ANGLED_L.replace(
+                "step = 0.002",
+                'step = 0.002\norientation_zone = -0.01\ncorners = "blend"\nblend_radius = 0.005',
+            )
+        ),
+        1,
+    ),
+    c("plan-corner-arc-maybe", plan(ANGLED_L + '[process]\ncorner_arc = "maybe"\n'), 1),
+    c("plan-corner-arc-number", plan(ANGLED_L + "[process]\ncorner_arc = 1\n"), 1),
+    c("plan-seam-process-misspelt", plan(GOOD + "[seam.process]\npostflw = 0.4\n"), 1),
+    c("plan-seam-process-negative", plan(GOOD + "[seam.process]\npreflow = -0.3\n"), 1),
+    c(
+        "plan-seam-branch-unknown",
+        plan(GOOD.replace("step = 0.002", 'step = 0.002\nbranch = "up"')),
+        1,
+    ),
     # --------------------------------------------------------------- a URDF's values
     *[c(f"robot-urdf-{k}", robot_urdf(k), 1, keep="none") for k in BAD_URDF],
     *[c(f"plan-urdf-{k}", plan_urdf(k), 1) for k in BAD_URDF],
