@@ -436,7 +436,7 @@ def test_urdf_values_follow_the_robot_files_rules_naming_the_element(tmp_path, c
 
 
 def test_the_robot_file_and_the_urdf_word_a_bound_alike(tmp_path):
-    text = (Path(weldopt.__file__).parents[2] / "robot" / "simsys6.toml").read_text()
+    text = (Path(__file__).resolve().parents[1] / "robot" / "simsys6.toml").read_text()
     toml = tmp_path / "arm.toml"
     toml.write_text(text.replace("d = 0.5", "d = 1e7", 1))
     with pytest.raises(RobotFileError) as from_toml:
