@@ -327,7 +327,7 @@ def plot_tcp_speed(
     if np.any(weld):
         tw, vw, nw = t[weld], v[weld], nominal[weld]
         ax2.plot(tw, vw * 1e3, lw=1.1, color="k", label="TCP speed")
-        ax2.plot(tw, nw * 1e3, color="tab:red", ls="--", lw=1, label="travel speed")
+        ax2.plot(t, nominal * 1e3, color="tab:red", ls="--", lw=1, label="travel speed")  # NaN between seams
         top = float(np.nanmax(np.r_[nw, vw])) * 1e3 * 1.1
         arc = np.asarray(trajectory.arc_on, dtype=bool)[weld]
         if arc.any():
