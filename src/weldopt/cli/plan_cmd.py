@@ -260,9 +260,7 @@ def run(args: argparse.Namespace) -> int:
             f"margin {job.margin_m * 1e3:g} mm"
         )
         order = ", ".join(f"{n}{' (reversed)' if rev else ''}" for n, rev in job.order)
-        from weldopt.runs.report import phase_durations
-
-        d = phase_durations(result)
+        d = traj.phase_durations()
         out.print(
             f"job: {order}; cycle {traj.duration:.2f} s (weld {d['weld']:.2f} s, "
             f"air {d['air']:.2f} s)"

@@ -21,6 +21,7 @@ __all__ = [
     "BlendCorner",
     "OrientationWindow",
     "blend_corners",
+    "turn_angle",
     "orientation_windows",
     "frame_tangents",
     "polyline_distance",
@@ -63,7 +64,8 @@ class BlendCorner:
         return self.radius * self.turn
 
 
-def _turn(u: np.ndarray, w: np.ndarray) -> float:
+def turn_angle(u: np.ndarray, w: np.ndarray) -> float:
+    """The angle [rad] in ``[0, pi]`` between the directions ``u`` and ``w`` ``(3,)`` (robust near 0)."""
     return math.atan2(float(np.linalg.norm(np.cross(u, w))), float(np.dot(u, w)))
 
 
@@ -82,7 +84,7 @@ def blend_corners(seam: Seam, radius: float) -> tuple[Seam, tuple[BlendCorner, .
     for i in range(1, m):
         t_in = segs[i - 1].tangent(np.ones(1))[0]
         t_out = segs[i].tangent(np.zeros(1))[0]
-        turn = _turn(t_in, t_out)
+        turn = turn_angle(t_in, t_out)
         if turn <= _TURN_TOL:
             continue
         if not (isinstance(segs[i - 1], Line) and isinstance(segs[i], Line)):
@@ -130,7 +132,7 @@ def blend_corners(seam: Seam, radius: float) -> tuple[Seam, tuple[BlendCorner, .
             w = (segs[k + 1].end - segs[k + 1].start) / segs[k + 1].length
             u = (seg.end - seg.start) / seg.length
             a, e = c - cut[k + 1] * u, c + cut[k + 1] * w
-            turn = _turn(u, w)
+            turn = turn_angle(u, w)
             bis = (w - u) / np.linalg.norm(w - u)  # towards the centre
             center = c + bis * radius / math.cos(turn / 2.0)
             mid = center - bis * radius

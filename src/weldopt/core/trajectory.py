@@ -143,8 +143,8 @@ class Trajectory:
         return int(self.t.shape[0])
 
     def phase_durations(self) -> dict[str, float]:
-        """Duration of each phase [s] (sample count times ``dt``)."""
-        return {p: float(np.count_nonzero(self.phase == p)) * self.dt for p in PHASES}
+        """Duration of each phase of :data:`JOB_PHASES` [s] (sample count times ``dt``)."""
+        return {p: float(np.count_nonzero(self.phase == p)) * self.dt for p in JOB_PHASES}
 
     def write_csv(self, path: str | Path) -> Path:
         """Write ``trajectory.csv`` atomically.

@@ -13,6 +13,7 @@ angle-defined or blended seam is checked against the bodies like any other sampl
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Callable, Sequence
@@ -359,22 +360,26 @@ def plan_seams(
             problem=problem,
             nlp=nlp,
         )
-        r = _replace(r, rows=slice(0, len(r.timed.trajectory)))
+        r = dataclasses.replace(r, rows=slice(0, len(r.timed.trajectory)))
         return PlanResult(
             seams=(r,),
             trajectory=r.timed.trajectory,
             compute_time_s=_time.perf_counter() - t_wall,
         )
     return _plan_cell(
-        robot, seams, workpiece, optimize, cell, sequence, home, branch, all_branches, stage, nlp,
+        robot,
+        seams,
+        workpiece,
+        optimize,
+        cell,
+        sequence,
+        home,
+        branch,
+        all_branches,
+        stage,
+        nlp,
         t_wall,
     )
-
-
-def _replace(r: SeamResult, **kw: Any) -> SeamResult:
-    import dataclasses
-
-    return dataclasses.replace(r, **kw)
 
 
 def _plan_cell(
@@ -419,8 +424,6 @@ def _plan_cell(
         for k, r in results.items()
     }
     timing = seams[0].timing
-    import dataclasses
-
     job = join_job(
         model,
         robot,
@@ -436,7 +439,7 @@ def _plan_cell(
         r = results[key]
         rows = pieces[key].rows
         out.append(
-            _replace(
+            dataclasses.replace(
                 r,
                 clearance=clear,
                 rows=span,

@@ -20,11 +20,13 @@ from weldopt.core.blend import (
     blend_corners,
     frame_tangents,
     orientation_windows,
+    turn_angle,
 )
 from weldopt.core.seam import TURN_LENGTH, Arc, Line, Seam, SeamSamples, discretize
 from weldopt.core.torch_angles import TorchAngles
 from weldopt.core.weave import Weave, weave_samples
 from weldopt.planning.seam.timeline import TimingOptions
+from weldopt.planning.seam.travel_speed import CORNER_ANGLE_TOL
 
 __all__ = ["Corners", "SeamSpec", "BLEND_MAX_TURN", "reversed_seam"]
 
@@ -41,16 +43,8 @@ class Corners(StrEnum):
     """The corner is replaced by a tangent arc of ``blend_radius``; the travel speed is held."""
 
 
-TURN_TOL = 1e-3
-"""A join turning more than this [rad] is a corner where the torch turns at rest (as the time
-law's corners, :data:`weldopt.planning.seam.travel_speed.CORNER_ANGLE_TOL`)."""
-
 TURN_STEP = 0.025
 """Largest turn of the torch between two samples of a turn at rest [rad]."""
-
-
-def _turn_angle(u: np.ndarray, w: np.ndarray) -> float:
-    return float(np.arctan2(np.linalg.norm(np.cross(u, w)), float(np.dot(u, w))))
 
 
 def with_corner_turns(samples: SeamSamples, torch: TorchAngles, normal: np.ndarray) -> SeamSamples:
@@ -65,7 +59,7 @@ def with_corner_turns(samples: SeamSamples, torch: TorchAngles, normal: np.ndarr
     seg = np.asarray(samples.segment)
     corners = []
     for j in np.flatnonzero(seg[1:] != seg[:-1]):  # j: the corner sample (ends its segment)
-        if _turn_angle(samples.tangent[j], samples.tangent[j + 1]) > TURN_TOL:
+        if turn_angle(samples.tangent[j], samples.tangent[j + 1]) > CORNER_ANGLE_TOL:
             corners.append(int(j))
     if not corners:
         return samples
@@ -81,7 +75,7 @@ def with_corner_turns(samples: SeamSamples, torch: TorchAngles, normal: np.ndarr
             pieces[key].append(src[sl])
         count += k + 1 - start
         u, w = samples.tangent[k], samples.tangent[k + 1]
-        angle = _turn_angle(u, w)
+        angle = turn_angle(u, w)
         m = max(2, int(np.ceil(angle / TURN_STEP - 1e-9)))
         axis = np.cross(u, w)
         axis = axis / np.linalg.norm(axis)
@@ -214,7 +208,10 @@ class SeamSpec:
         segs = self.seam.segments
         for k in range(1, len(segs)):
             s += segs[k - 1].length
-            if _turn_angle(segs[k - 1].tangent(np.ones(1))[0], segs[k].tangent(np.zeros(1))[0]) > TURN_TOL:
+            if (
+                turn_angle(segs[k - 1].tangent(np.ones(1))[0], segs[k].tangent(np.zeros(1))[0])
+                > CORNER_ANGLE_TOL
+            ):
                 out.append(s)
         return tuple(out)
 

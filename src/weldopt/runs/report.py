@@ -24,7 +24,6 @@ __all__ = [
     "plan_report",
     "seam_entry",
     "closest_approach",
-    "phase_durations",
     "dynamics_section",
     "assumed_inertias_line",
 ]
@@ -64,6 +63,7 @@ def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
     """The whole ``report.json`` of a plan."""
     first = result.seams[0]
     report = _path_section(task, first)
+    entries = [seam_entry(r, result) for r in result.seams]
     assumed = task.robot.assumed_inertias
     if result.job is None:
         report["timing"] = first.timed.report()
@@ -78,16 +78,16 @@ def plan_report(task: Task, result: PlanResult) -> dict[str, Any]:
             "duration_s": traj.duration,
             "dt_s": traj.dt,
             "n_samples": len(traj),
-            "phase_durations_s": phase_durations(result),
+            "phase_durations_s": traj.phase_durations(),
             "seams": [r.timed.report() for r in result.seams],
         }
         report["verification"] = {
             "seams": [{"seam": r.name, **r.verification.as_dict()} for r in result.seams],
             "torques_assumed_inertias": assumed,
         }
-        report["job"] = _job_section(result)
+        report["job"] = _job_section(result, entries)
         report["collision"] = _collision_section(result)
-    report["seams"] = [seam_entry(r, result) for r in result.seams]
+    report["seams"] = entries
     report["dynamics"] = dynamics_section(task.robot)
     return report
 
@@ -187,28 +187,29 @@ def _weave(r: SeamResult) -> dict[str, Any]:
     }
 
 
-def _job_section(result: PlanResult) -> dict[str, Any]:
+JOB_SEAM_KEYS = (
+    "name",
+    "reversed",
+    "branch",
+    "n_samples",
+    "seam_length_m",
+    "speed_m_s",
+    "max_position_error_m",
+    "phase_durations_s",
+    "weld_duration_s",
+)
+"""The keys of each entry of ``report.json``'s ``job.seams`` (as before the ``seams`` list)."""
+
+
+def _job_section(result: PlanResult, entries: list[dict[str, Any]]) -> dict[str, Any]:
     job = result.job
     assert job is not None
     traj = result.trajectory
-    weld = float((traj.phase == Phase.WELD).sum()) * traj.dt
-    air = float((traj.phase == Phase.AIR).sum()) * traj.dt
+    d = traj.phase_durations()
+    weld, air = d[Phase.WELD.value], d[Phase.AIR.value]
     return {
         "order": [{"seam": n, "reversed": rev} for n, rev in job.order],
-        "seams": [
-            {
-                "name": r.name,
-                "reversed": r.spec.reversed,
-                "branch": r.branch,
-                "n_samples": len(r.plan.samples),
-                "seam_length_m": float(r.plan.samples.s[-1]),
-                "speed_m_s": float(r.timed.speed),
-                "max_position_error_m": r.plan.path.max_position_error_m,
-                "phase_durations_s": r.timed.phase_durations,
-                "weld_duration_s": r.timed.phase_durations.get("weld", 0.0),
-            }
-            for r in result.seams
-        ],
+        "seams": [{k: e[k] for k in JOB_SEAM_KEYS} for e in entries],
         "air_moves": [
             {
                 "method": m.method,
@@ -243,12 +244,6 @@ def closest_approach(result: PlanResult) -> dict[str, Any] | None:
         "phase": str(traj.phase[k]),
         "seam": str(traj.seam[k]) if traj.seam is not None else "",
     }
-
-
-def phase_durations(result: PlanResult) -> dict[str, float]:
-    """The plan trajectory's time in each phase [s] (``approach``, ``weld``, ``retract``, ``air``)."""
-    traj = result.trajectory
-    return {str(p): float((traj.phase == p).sum()) * traj.dt for p in Phase}
 
 
 def _collision_section(result: PlanResult) -> dict[str, Any]:

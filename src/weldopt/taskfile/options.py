@@ -146,8 +146,7 @@ def read_timing(t: Table | None, robot: Robot, process: Table | None = None) -> 
     if t is None:
         t = Table({}, process.path if process else None, "timing", TaskFileError)
     if process is not None:
-        for k in (*PROCESS_KEYS, "corner_arc"):  # known keys (a misspelt one is told them all)
-            process.raw(k, default=None)
+        _known_process_keys(process)
     d = TimingOptions()
     home = check_home(t, robot)
     o = built(
@@ -187,8 +186,7 @@ def read_process(process: Table, base: TimingOptions) -> TimingOptions:
     import dataclasses
 
     names = {"ignition": "dwell_start", "crater_fill": "dwell_end"}
-    for k in (*PROCESS_KEYS, "corner_arc"):  # known keys (a misspelt one is told them all)
-        process.raw(k, default=None)
+    _known_process_keys(process)
     changes: dict[str, Any] = {
         names.get(k, k): process.number(k, nonnegative=True)
         for k in PROCESS_KEYS
@@ -198,6 +196,12 @@ def read_process(process: Table, base: TimingOptions) -> TimingOptions:
         changes["corner_arc"] = _corner_arc(process, base.corner_arc)
     process.finish()
     return dataclasses.replace(base, **changes)
+
+
+def _known_process_keys(process: Table) -> None:
+    """Mark every ``[process]`` key as known, so that a misspelt one is told all of them."""
+    for k in (*PROCESS_KEYS, "corner_arc"):
+        process.raw(k, default=None)
 
 
 def _corner_arc(process: Table | None, default: bool) -> bool:

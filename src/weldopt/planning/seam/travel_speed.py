@@ -9,13 +9,13 @@ their speed limits), is what the time law then uses, so the check is not repeate
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from weldopt.core.blend import turn_angle
 from weldopt.errors import Infeasible
 from weldopt.planning.timing.joint_path import JointPath
 from weldopt.planning.timing.path_bounds import SpeedLimit, infeasible_speed, speed_limit
@@ -51,10 +51,6 @@ fraction, so that the peaks, which the bounds let reach the limits exactly, stay
 below them after sampling and round-off (the verification then reports ratios <= 1)."""
 
 
-def _angle(u: np.ndarray, w: np.ndarray) -> float:
-    return math.atan2(float(np.linalg.norm(np.cross(u, w))), float(np.dot(u, w)))
-
-
 def seam_pieces(
     samples: SeamSamples, seam: Seam | None = None, angle_tol: float = CORNER_ANGLE_TOL
 ) -> list[tuple[int, int]]:
@@ -79,7 +75,7 @@ def seam_pieces(
             t_out = seam.segments[b].tangent(np.zeros(1))[0]
         else:
             t_in, t_out = samples.tangent[k], samples.tangent[k + 1]
-        if _angle(t_in, t_out) > angle_tol:
+        if turn_angle(t_in, t_out) > angle_tol:
             cuts.append(int(k))
     for i0, i1 in samples.turns:  # a turn at rest is a piece of its own: from rest to rest
         cuts += [i0, i1]
