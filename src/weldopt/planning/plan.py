@@ -40,7 +40,15 @@ if TYPE_CHECKING:
     from weldopt.planning.seam.timeline import TimedPlan
     from weldopt.planning.seam_spec import SeamSpec
 
-__all__ = ["SeamStatus", "SeamResult", "PlanResult", "plan_one_seam", "plan_seams", "NLPProvider"]
+__all__ = [
+    "SeamStatus",
+    "SeamResult",
+    "PlanResult",
+    "forced_branch",
+    "plan_one_seam",
+    "plan_seams",
+    "NLPProvider",
+]
 
 TURN_WINDOW = 1e-5
 """Half-width [m] of progress around a stopped corner left out of the nominal angle check: the
@@ -144,6 +152,12 @@ def _for_seam(exc: WeldoptError, spec: SeamSpec, prefix: bool) -> WeldoptError:
     return exc
 
 
+def forced_branch(spec: SeamSpec, branch: str | None) -> str | None:
+    """The IK branch forced on a seam: its own ``branch`` key, else ``branch``; ``"auto"``: none."""
+    forced = spec.branch if spec.branch is not None else branch
+    return None if forced == "auto" else forced
+
+
 def plan_one_seam(
     robot: Robot,
     spec: SeamSpec,
@@ -185,9 +199,7 @@ def plan_one_seam(
     from weldopt.planning.seam.timeline import time_parametrize
 
     timing = spec.timing
-    forced = spec.branch if spec.branch is not None else branch  # the seam's own key wins
-    if forced == "auto":
-        forced = None
+    forced = forced_branch(spec, branch)
     try:
         samples = spec.samples()
         slots = clearance_slots(optimize.orientation) if model is not None else 0

@@ -156,6 +156,8 @@ def plan_task_seam(
     Maps the task's first seam (its samples, speed, geometry, home and branch), robot,
     ``[optimize]`` and workpiece to the seam stage's typed arguments.
     """
+    from weldopt.planning.plan import forced_branch
+
     spec = task.first
     return plan_seam(
         task.robot,
@@ -165,7 +167,7 @@ def plan_task_seam(
         workpiece=task.workpiece,
         seam=spec.seam,
         home=spec.timing.home,
-        branch=None if (spec.branch or branch) == "auto" else (spec.branch or branch),
+        branch=forced_branch(spec, branch),
         all_branches=all_branches,
         problem=problem,
     )
