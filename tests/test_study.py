@@ -19,6 +19,7 @@ from weldopt.errors import InputError, OutputError, StudyFileError, WeldoptError
 from weldopt.runs.plan import plan_task
 from weldopt.study import load_study, run_study
 from weldopt.study.point import status_word
+from weldopt.study.runner import split_chunks
 from weldopt.study.toml_out import dumps
 from weldopt.taskfile import load_task
 
@@ -160,6 +161,21 @@ def test_a_rerun_after_an_interrupted_run_plans_only_the_missing_points(
         result = run_study(study, out, scheduler=cluster.scheduler_address, plot=False)
     assert len(calls) == 4 - finished == result.planned
     assert len(_rows(out / "study.csv")) == 4
+
+
+def test_chunks_are_guided_large_first_and_small_at_the_end_and_cover_the_points() -> None:
+    """1,000 points on 2 workers: a quarter of each worker's remaining share, at most 25."""
+    pending = list(range(1000))
+    chunks = split_chunks(pending, 2)
+    assert [p for c in chunks for p in c] == pending  # every point once, in grid order
+    sizes = [len(c) for c in chunks]
+    # by hand: 25 while ceil(r / 8) >= 25, i.e. while r > 192 points remain (33 chunks: 825
+    # points, 175 left); then ceil(175 / 8) = 22, ceil(153 / 8) = 20, ...; 2-point chunks at
+    # r = 15, 13, 11, 9, and the last 7 points one by one
+    assert sizes[:33] == [25] * 33 and sizes[33:35] == [22, 20]
+    assert sizes == sorted(sizes, reverse=True) and sizes[-11:] == [2] * 4 + [1] * 7
+    assert [len(c) for c in split_chunks(pending[:10], 4)] == [1] * 10  # ceil(r / 16) = 1
+    assert [len(c) for c in split_chunks(pending[:7], 1, chunk_size=3)] == [3, 3, 1]
 
 
 def test_a_bad_sweep_key_is_an_error_naming_it_before_any_work(tmp_path: Path, capsys) -> None:

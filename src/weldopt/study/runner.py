@@ -17,7 +17,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from weldopt._io import atomic_path, output_error
 from weldopt.errors import InputError, OutputError, WeldoptError
@@ -37,6 +37,7 @@ __all__ = [
     "StudyResult",
     "run_study",
     "rank_points",
+    "split_chunks",
     "STUDY_CSV",
     "STUDY_PNG",
     "STATE_DIR",
@@ -54,6 +55,10 @@ BEST_DIR = "best"
 STATE_FORMAT = 1
 BEST_ADVICE = "Move them away, or choose another --out"
 """What the refusal of a foreign file in ``DIR/best/K`` advises (``study`` has no ``--force``)."""
+
+MAX_CHUNK = 25
+"""The most points a default chunk holds (:func:`split_chunks`)."""
+_T = TypeVar("_T")
 
 NUMERIC = ("min_limit_margin", "min_distance_m", "cycle_time_s", "plan_time_s")
 
@@ -230,6 +235,38 @@ def _other_study(path: Path, study: Study, recorded: dict[str, Any]) -> OutputEr
     )
 
 
+def split_chunks(
+    pending: Sequence[_T], n_workers: int, chunk_size: int | None = None
+) -> list[list[_T]]:
+    """The points cut into Dask tasks, in grid order.
+
+    With ``chunk_size``, chunks of that size. By default the sizes are *guided*: each chunk
+    holds a quarter of the remaining points' share per worker (``ceil(r / (4 n))`` for ``r``
+    points left and ``n`` workers), at most :data:`MAX_CHUNK` points and at least one. A chunk
+    is what a worker plans between two written results, so a study's chunks are large while
+    many points are left and small towards its end, where a large last chunk would keep one
+    worker busy while the others idle (with 25-point chunks of ~70 ms points that tail was up
+    to ~1.7 s of a 40 s study on 2 workers).
+
+    Args:
+        pending: The points still to plan.
+        n_workers: The cluster's workers (at least 1).
+        chunk_size: A fixed chunk size instead of the guided one.
+
+    Returns:
+        The chunks; together, ``pending`` in order.
+    """
+    if chunk_size is not None:
+        return [list(pending[k : k + chunk_size]) for k in range(0, len(pending), chunk_size)]
+    n = max(1, n_workers)
+    chunks, k = [], 0
+    while k < len(pending):
+        size = max(1, min(MAX_CHUNK, math.ceil((len(pending) - k) / (4 * n))))
+        chunks.append(list(pending[k : k + size]))
+        k += size
+    return chunks
+
+
 def rank_points(rows: Sequence[dict[str, Any]], rank: Sequence[str]) -> tuple[int, ...]:
     """The indices of the feasible (``ok``) rows, best first by the objective.
 
@@ -274,7 +311,7 @@ def run_study(
         workers: The embedded cluster's worker processes (default: the usable cores; at most
             :func:`weldopt.study.cluster.max_workers`).
         keep_best: Write the ``K`` best feasible points as plan folders ``DIR/best/1``, ...
-        chunk_size: Points per Dask task (default: about four chunks per worker, at most 25).
+        chunk_size: Points per Dask task (default: guided sizes, :func:`split_chunks`).
         plot: Write ``study.png``.
         on_progress: Called with (points done, points in the grid).
 
@@ -308,8 +345,7 @@ def run_study(
             with client_for(scheduler, workers) as client:
                 progress(len(rows), len(points))  # once the cluster is there: else no bar
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers or 1)
-                size = chunk_size or max(1, min(25, math.ceil(len(pending) / (4 * n_workers))))
-                chunks = [pending[k : k + size] for k in range(0, len(pending), size)]
+                chunks = split_chunks(pending, n_workers, chunk_size)
                 paths = [s.path for s in study.sweeps]
                 futures = [
                     client.submit(
