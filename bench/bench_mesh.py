@@ -13,7 +13,10 @@ the end-to-end job with the box, and the closed cube refused (its time to refusa
 The issue's goal for the shelf is end to end: ``--shelf-job SUB [SUB ...]`` plans the whole job
 with the shelf a mesh of that many subdivisions (3: 768 triangles, 5: 12,288, 7: 196,608),
 loading its STL included, between two runs with the box (their median the reference), and
-prints the ratio; by default 3 and 5 (7 takes many minutes: its own run).
+prints the ratio; by default 3 and 5 (7 takes many minutes: its own run). ``--far [N]``: only
+the far part (its per-sample figures and its job end to end, N times alternated with the box
+job; medians), the costs apart: reading the STL, the closed test, the model, the tree (built
+here on purpose after the per-sample figures: the job builds it only when a part comes near).
 """
 
 from __future__ import annotations
@@ -90,7 +93,59 @@ def shelf_jobs(subs: list[int]) -> None:
             )
 
 
+def far_part(repeat: int) -> None:
+    """The far part only: per sample, then its job end to end alternated with the box job."""
+    task = load_task(EXAMPLE)
+    assert task.job is not None
+    plan = plan_task(task)
+    assert plan.job is not None
+    q = plan.job.trajectory.x
+    box_model = build_collision_model(task.robot, task.job.cell)
+    shelf = next(b for b in task.job.cell.bodies if b.name == "shelf")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        part = trimesh.creation.icosphere(subdivisions=8, radius=0.3)
+        part.apply_translation([-1.2, 0.0, 0.3])
+        _measure(
+            task.robot, task, shelf, box_model, q[::300], part, folder, "a part 1 m away", True
+        )
+        job = _part_job(part, folder)
+        t_all, t_read, t_box = [], [], []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            task_part = load_task(job)
+            t_read.append(time.perf_counter() - t0)
+            plan_task(task_part)
+            t_all.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            plan_task(load_task(EXAMPLE))
+            t_box.append(time.perf_counter() - t0)
+        a, b = statistics.median(t_all), statistics.median(t_box)
+        print(
+            f"job_shelf with the 1.3 M-triangle part, end to end: {a:.2f} s (runs "
+            f"{', '.join(f'{t:.2f}' for t in t_all)}; reading the task "
+            f"{statistics.median(t_read):.2f} s) against {b:.2f} s with the box (runs "
+            f"{', '.join(f'{t:.2f}' for t in t_box)}): {a / b:.2f}x (goal <= 4x)"
+        )
+
+
+def _part_job(part: trimesh.Trimesh, folder: Path) -> Path:
+    """``job_shelf`` with the part as an obstacle (its STL written in ``folder``)."""
+    path = _stl(part, folder, "part")
+    text = EXAMPLE.read_text().replace(
+        "[sequence]",
+        f'[[obstacle]]\nname = "part"\ntype = "mesh"\nfile = "{path}"\n'
+        "center = [0.0, 0.0, 0.0]\n\n[sequence]",
+    )
+    (folder / "job_part.toml").write_text(text)
+    return folder / "job_part.toml"
+
+
 def main() -> None:
+    if "--far" in sys.argv:
+        rest = sys.argv[sys.argv.index("--far") + 1 :]
+        far_part(int(rest[0]) if rest else 3)
+        return
     if "--shelf-job" in sys.argv:
         shelf_jobs([int(a) for a in sys.argv[sys.argv.index("--shelf-job") + 1 :]])
         return
@@ -117,15 +172,9 @@ def main() -> None:
         part = trimesh.creation.icosphere(subdivisions=8, radius=0.3)
         part.apply_translation([-1.2, 0.0, 0.3])  # behind the robot, 1 m from every path
         _measure(robot, task, shelf, box_model, q[::300], part, folder, "a part 1 m away", True)
-        path = _stl(part, folder, "part")
-        text = EXAMPLE.read_text().replace(
-            "[sequence]",
-            f'[[obstacle]]\nname = "part"\ntype = "mesh"\nfile = "{path}"\n'
-            "center = [0.0, 0.0, 0.0]\n\n[sequence]",
-        )
-        (folder / "job_part.toml").write_text(text)
+        job = _part_job(part, folder)
         t0 = time.perf_counter()
-        task_part = load_task(folder / "job_part.toml")
+        task_part = load_task(job)
         t_read = time.perf_counter() - t0
         plan_task(task_part)
         t_all = time.perf_counter() - t0
@@ -179,6 +228,9 @@ def _measure(robot, task, shelf, box_model, q, mesh, folder, label, keep_shelf=F
     t0 = time.perf_counter()
     model = build_collision_model(robot, cell)
     t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    model.geom_data  # noqa: B018  (every mesh's tree: built lazily since issue 27's far goal)
+    t_tree = time.perf_counter() - t0
     t_mesh, t_box = [], []
     for _ in range(3 if len(f) < 100_000 else 1):  # medians of 3, alternated, below 100k
         t0 = time.perf_counter()
@@ -190,7 +242,7 @@ def _measure(robot, task, shelf, box_model, q, mesh, folder, label, keep_shelf=F
     a, b = statistics.median(t_mesh), statistics.median(t_box)
     print(
         f"{label}: {len(f):,} triangles ({'solid' if solid else 'surface'}); load {t_load:.2f} s, "
-        f"closed? {t_closed:.2f} s, model (BVH) {t_build:.2f} s; distances "
+        f"closed? {t_closed:.2f} s, model {t_build:.2f} s, tree {t_tree:.2f} s; distances "
         f"{a / len(q) * 1e6:.0f} us/sample = {a / b:.1f}x the box's ({b / len(q) * 1e6:.0f} us)"
     )
 

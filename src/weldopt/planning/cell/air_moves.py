@@ -528,7 +528,7 @@ def shortened_ompl_paths(
 
     def valid(state: object) -> bool:
         q = np.array([state[i] for i in range(dof)])  # type: ignore[index]
-        d = float(model.distances(q).min())
+        d = model.min_distance(q, high)  # exact below every threshold asked (<= high)
         if end_radius <= 0.0:
             return d >= everywhere
         return d >= high or any(

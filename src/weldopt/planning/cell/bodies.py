@@ -172,8 +172,17 @@ def plate_body(
     return Body(name, "box", T, size=np.array([size[0], size[1], thickness], dtype=float))
 
 
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+"""A binary STL's triangle record (50 bytes, after its 84-byte header)."""
+
+
 def load_mesh(path: Path, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Read an STL or OBJ triangle mesh (trimesh).
+    """Read an STL or OBJ triangle mesh: the vertices and triangles trimesh's ``load`` gives.
+
+    A binary STL (its header's triangle count fits its size: what trimesh reads as binary) is
+    read here with numpy, as trimesh would: the triangles with a non-finite corner left out,
+    the corners merged on trimesh's grid, in trimesh's order
+    (:func:`~weldopt.planning.cell.solid.merge_vertices`); anything else by trimesh.
 
     Args:
         path: The file.
@@ -191,23 +200,50 @@ def load_mesh(path: Path, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"mesh file {path} does not exist")
     if path.suffix.lower() not in (".stl", ".obj"):
         raise InputError(f"mesh file {path}: expected an .stl or .obj file")
-    import trimesh
-
     from weldopt.planning.cell.solid import check_mesh_triangles
 
     with path.open("rb") as fh:  # a binary STL says its triangles in its header: before loading
         head = fh.read(84)
-    if path.suffix.lower() == ".stl" and len(head) == 84 and not head.startswith(b"solid"):
-        n = int.from_bytes(head[80:84], "little")
-        if 84 + 50 * n == path.stat().st_size:
-            check_mesh_triangles(n, f"mesh file {path}")
+    n = int.from_bytes(head[80:84], "little") if len(head) == 84 else -1
+    binary = path.suffix.lower() == ".stl" and n >= 0 and 84 + 50 * n == path.stat().st_size
+    if binary and not head.startswith(b"solid"):
+        check_mesh_triangles(n, f"mesh file {path}")
+    if binary:
+        v, f = _binary_stl(path, n)
+    else:
+        v, f = _trimesh_load(path)
+    if v.ndim != 2 or len(v) < 3 or f.ndim != 2 or len(f) < 1 or not np.all(np.isfinite(v)):
+        raise InputError(f"mesh file {path} holds no triangles (not a mesh)")
+    check_mesh_triangles(len(f), f"mesh file {path}")
+    return v * float(scale), f
+
+
+def _binary_stl(path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A binary STL of ``n`` triangles as trimesh loads it (``process=True``)."""
+    from weldopt.planning.cell.solid import merge_vertices
+
+    try:
+        records = np.fromfile(path, dtype=_STL_RECORD, count=n, offset=84)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"mesh file {path} is not a readable mesh: {exc}") from None
+    corners = records["corners"].astype(float).reshape(-1, 3)
+    finite = np.isfinite(corners).all(axis=1).reshape(-1, 3).all(axis=1)
+    if not finite.all():  # trimesh drops the triangles with a non-finite corner
+        corners = corners.reshape(-1, 3, 3)[finite].reshape(-1, 3)
+    if len(corners) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    v, inverse = merge_vertices(corners)
+    return v, inverse.reshape(-1, 3)
+
+
+def _trimesh_load(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(vertices, faces)`` of any mesh file trimesh reads (``force="mesh"``)."""
+    import trimesh
+
     try:
         mesh = trimesh.load(str(path), force="mesh")
     except Exception as exc:  # trimesh raises many types on garbage
         raise InputError(f"mesh file {path} is not a readable mesh: {exc}") from None
     v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
     f = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64)
-    if v.ndim != 2 or len(v) < 3 or f.ndim != 2 or len(f) < 1 or not np.all(np.isfinite(v)):
-        raise InputError(f"mesh file {path} holds no triangles (not a mesh)")
-    check_mesh_triangles(len(f), f"mesh file {path}")
-    return v * float(scale), f
+    return v, f

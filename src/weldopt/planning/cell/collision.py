@@ -45,7 +45,9 @@ thinner than the margin slips between two samples.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -61,7 +63,13 @@ from weldopt.planning.cell.carried import (
     stacked_configuration,
     stacked_limits,
 )
-from weldopt.planning.cell.mesh_cull import MeshCull, add_proxies, cull_data
+from weldopt.planning.cell.mesh_cull import (
+    MeshCull,
+    TreeNeeded,
+    add_proxies,
+    cull_data,
+    placeholder,
+)
 from weldopt.planning.cell.parts import LINK_RADIUS, robot_parts
 from weldopt.planning.cell.solid import Insides, SolidPairs, check_cell_triangles, solid_pairs
 
@@ -85,6 +93,9 @@ GJK_TOLERANCE = 1e-10
 moves a distance by up to a micrometre, enough to spoil a finite-difference gradient check); no
 slower here (2,000 configurations × 34 pairs: 0.34 s either way)."""
 
+FLOOR_SLACK_M = 1e-6
+"""Beyond :meth:`CollisionModel.min_distance`'s floor [m], a mesh pair is still computed exactly
+(its box's distance and its own are coal's, each good to ``GJK_TOLERANCE``: far less)."""
 
 
 class CollisionFound(Infeasible):
@@ -107,7 +118,7 @@ class CollisionModel:
         levers: ``(n_parts, dof)`` the bounds ``L_pj`` [m] of the motion argument (zero in the
             positioner's columns).
         geom_model: Pinocchio's geometry model (robot parts, then bodies).
-        geom_data: Its data.
+        _geom_data: Its data (without mesh bodies; with them the cull's, see :attr:`geom_data`).
         data: The data of :attr:`pin_model`.
         pin_model: The Pinocchio model the parts hang on: the robot's, or with a positioner a
             copy with its axes as joints after the arm's (configuration ``x``).
@@ -128,7 +139,7 @@ class CollisionModel:
     pairs: np.ndarray
     levers: np.ndarray
     geom_model: Any
-    geom_data: Any
+    _geom_data: Any
     data: Any
     pin_model: Any
     limits: JointLimits
@@ -139,16 +150,65 @@ class CollisionModel:
     mesh_bodies: tuple[tuple[str, str, int], ...] = ()
     cull: MeshCull | None = None
 
+    @property
+    def geom_data(self) -> Any:
+        """The geometry data computing every model pair exactly (every mesh's tree built first)."""
+        return self._geom_data if self.cull is None else self.cull.exact_data()
+
+    @property
+    def mesh_trees(self) -> tuple[str, ...]:
+        """The mesh bodies whose tree has been built so far (in that order; built when first needed)."""
+        if self.cull is None:
+            return ()
+        return tuple(n.removeprefix("body:") for n in self.cull.trees_built)
+
     def configurations(self, x: np.ndarray, what: str = "the collision check") -> np.ndarray:
         """``x`` as ``(K, dof)``; an :class:`InputError` naming ``what`` when its columns do not fit."""
         return stacked_configuration(x, self.dof, self.positioner, what)
 
     def distances(self, q: np.ndarray) -> np.ndarray:
         """``(K, P)`` signed distances [m] of every checked pair at each configuration ``(K, dof)``."""
+        q = self.configurations(q)
+        while True:
+            try:
+                return self._distances(q)
+            except TreeNeeded as need:  # a mesh's tree built, the data made anew: again
+                assert self.cull is not None
+                self.cull.build_near(need)
+
+    def min_distance(self, x: np.ndarray, floor: float) -> float:
+        """The smallest of :meth:`distances` at one configuration ``x`` where it is below ``floor``.
+
+        Where it is not, some value ``>= floor`` (a lower bound): so ``min_distance(x, floor)
+        >= t`` exactly when ``distances(x).min() >= t``, for every ``t <= floor`` (OMPL's state
+        checks, which only compare with such thresholds). A mesh pair's own distance is then
+        computed only where its box is nearer than ``floor`` (plus :data:`FLOOR_SLACK_M`, the
+        box's and the mesh's distances being coal's, each good to :data:`GJK_TOLERANCE`), and
+        a mesh without its tree is first bounded by its cells
+        (:meth:`~weldopt.planning.cell.mesh_cull.MeshCull.cells_bound`).
+
+        Args:
+            x: ``(dof,)`` (or ``(1, dof)``) the configuration.
+            floor: [m].
+        """
+        q = self.configurations(x)
+        cull = self.cull
+        if cull is None:
+            return float(self._distances(q).min())
+        limit = min(float(floor) + FLOOR_SLACK_M, cull.distance)
+        while True:
+            try:
+                return float(self._distances(q, limit, True).min())
+            except TreeNeeded as need:
+                cull.build_near(need)
+
+    def _distances(
+        self, q: np.ndarray, limit: float | None = None, decide: bool = False
+    ) -> np.ndarray:
+        """:meth:`distances`; a mesh pair exact only below ``limit`` (the cull's by default)."""
         import pinocchio as pin
 
-        q = self.configurations(q)
-        model, data, gm, gd = self.pin_model, self.data, self.geom_model, self.geom_data
+        model, data, gm, gd = self.pin_model, self.data, self.geom_model, self._geom_data
         P = len(self.pairs)
         out = np.empty((len(q), P))
         cull = self.cull
@@ -157,10 +217,14 @@ class CollisionModel:
         # the results' Python proxies made once: they read the live results of every call
         # (iterating gd.distanceResults anew costs more per sample than coal's distances)
         results = list(gd.distanceResults)[:P]
-        update = list if cull is None else cull.update
         mesh_pairs = [] if cull is None else cull.pairs.tolist()
         insides = Insides(self.solids, mesh_pairs)  # parts inside closed meshes
-        limit = np.inf if cull is None else cull.distance
+        update: Callable[[], list[float]] = list
+        if cull is None:
+            limit = np.inf
+        else:
+            limit = cull.distance if limit is None else limit
+            update = partial(cull.update, limit, decide)
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
             lbs: list[float] = update()  # the mesh pairs near their box: their own distances
@@ -192,10 +256,18 @@ class CollisionModel:
         Returns:
             ``(d, G)``: ``(K, P)`` distances [m] and ``(K, P, dof)`` gradients ``∂d/∂x``.
         """
+        q = self.configurations(q)
+        while True:
+            try:
+                return self._distance_gradients(q)
+            except TreeNeeded as need:  # as in distances()
+                assert self.cull is not None
+                self.cull.build_near(need)
+
+    def _distance_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         import pinocchio as pin
 
-        q = self.configurations(q)
-        model, data, gm, gd = self.pin_model, self.data, self.geom_model, self.geom_data
+        model, data, gm, gd = self.pin_model, self.data, self.geom_model, self._geom_data
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         objects = gm.geometryObjects
         own = list(gm.collisionPairs)[: len(self.pairs)]  # not the mesh proxies after them
@@ -210,8 +282,10 @@ class CollisionModel:
         cull = self.cull  # culled mesh pairs: their box's distance, a zero gradient
         gd = gd if cull is None else cull.data
         results = list(gd.distanceResults)[:P]  # live proxies, as in distances()
-        update = list if cull is None else cull.update
         mesh_pairs, limit = ([], 0.0) if cull is None else (cull.pairs.tolist(), cull.distance)
+        update: Callable[[], list[float]] = list
+        if cull is not None:
+            update = partial(cull.update, limit, False)
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
             lbs: list[float] = update()
@@ -250,8 +324,12 @@ class CollisionModel:
         import pinocchio as pin
 
         xk = self.configurations(x)[0]
-        pin.computeDistances(self.pin_model, self.data, self.geom_model, self.geom_data, xk)
-        r = self.geom_data.distanceResults[p]
+        gd = self._geom_data
+        if self.cull is not None:  # the pair's meshes on their trees
+            self.cull.build_for([p])
+            gd = self.cull.full
+        pin.computeDistances(self.pin_model, self.data, self.geom_model, gd, xk)
+        r = gd.distanceResults[p]
         a, b = np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
         side = int(self.pairs[p, 0])  # its geometry object: the parts first, then the bodies
         obj = side if side >= 0 else len(self.part_names) + (-1 - side)
@@ -324,7 +402,11 @@ class Clearance:
 
 
 def _coal_shape(shape: LinkShape | Body | AxisShape) -> Any:
-    """The coal geometry of a robot part or a body (their shape fields share names)."""
+    """The coal geometry of a robot part or a body (their shape fields share names).
+
+    A mesh gets its :func:`~weldopt.planning.cell.mesh_cull.placeholder` (its tree is built
+    when first needed: :class:`~weldopt.planning.cell.mesh_cull.MeshCull`).
+    """
     import coal
 
     if shape.kind == "capsule":
@@ -338,12 +420,7 @@ def _coal_shape(shape: LinkShape | Body | AxisShape) -> Any:
         return coal.Sphere(float(shape.radius))
     vertices, faces = getattr(shape, "vertices", None), getattr(shape, "faces", None)
     assert shape.kind == "mesh" and vertices is not None and faces is not None
-    bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(faces), len(vertices))
-    bvh.addVertices(np.asarray(vertices, dtype=float))
-    bvh.addTriangles(np.asarray(faces, dtype=np.int64))
-    bvh.endModel()
-    return bvh
+    return placeholder(vertices)
 
 
 def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
@@ -375,11 +452,14 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
     pin_model, axis_ids = (robot.model, []) if pos is None else positioner_model(robot.model, pos)
     movers = [] if pos is None else moving_bodies(pos, carried)
     gm = pin.GeometryModel()
+    pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # the meshes: trees when needed
 
     def add(name: str, joint: int, T: np.ndarray, shape: Any) -> None:
         T = np.asarray(T, dtype=float)
         se3 = pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
-        gm.addGeometryObject(pin.GeometryObject(name, joint, se3, _coal_shape(shape)))
+        g = gm.addGeometryObject(pin.GeometryObject(name, joint, se3, _coal_shape(shape)))
+        if shape.kind == "mesh":
+            pending[g] = (shape.vertices, shape.faces)
 
     for p in parts:
         add(p.name, p.joint, p.T_joint_shape, p)
@@ -419,11 +499,15 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
         pairs,
     )
     meshed = add_proxies(gm, len(pairs), n, [*fixed, *(mv.shape for mv in movers)])
-    gd = pin.GeometryData(gm)
-    for request in gd.distanceRequests:  # coal's default (1e-6 m) is coarser than the FD checks
-        request.gjk_tolerance = GJK_TOLERANCE
-    for k in range(len(pairs), len(gm.collisionPairs)):  # the proxies: only in the cull's data
-        gd.activeCollisionPairs[k] = False
+    cull = None
+    if meshed:  # its data (both made anew when a mesh's tree is built)
+        closed = {sp.body: sp.solid for sp in solids}
+        cull = cull_data(gm, len(pairs), meshed, GJK_TOLERANCE, cell.margin, pending, closed)
+        gd = cull.full
+    else:
+        gd = pin.GeometryData(gm)
+        for request in gd.distanceRequests:  # coal's default (1e-6 m) is coarser than FD checks
+            request.gjk_tolerance = GJK_TOLERANCE
     return CollisionModel(
         robot=robot,
         margin=float(cell.margin),
@@ -432,7 +516,7 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
         pairs=np.array(pairs, dtype=int).reshape(-1, 2),
         levers=levers,
         geom_model=gm,
-        geom_data=gd,
+        _geom_data=gd,
         data=pin_model.createData(),
         pin_model=pin_model,
         limits=stacked_limits(robot.limits, pos),
@@ -441,7 +525,7 @@ def build_collision_model(robot: Robot, cell: Cell) -> CollisionModel:
         positioner=pos,
         solids=solids,
         mesh_bodies=kinds,
-        cull=cull_data(gm, len(pairs), meshed, GJK_TOLERANCE, cell.margin) if meshed else None,
+        cull=cull,
     )
 
 

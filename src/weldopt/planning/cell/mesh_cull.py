@@ -14,63 +14,266 @@ with a lower bound, and no margin is violated that far. The distance gradients (
 clearance rows) do the same, with a zero gradient for a culled pair (never linearised: the NLP
 takes pairs within 0.02 m of the margin); the witness points (the viewer's closest approach)
 use the mesh itself.
+
+**A mesh's tree is built when first needed.** coal's tree of a mesh (``BVHModelOBBRSS``) costs
+about 3 µs a triangle to build (4 s for 1.3 M triangles), and a mesh whose box no robot part
+ever comes near is never asked for its own distance. So the model is built with a 12-triangle
+placeholder (its bounding box's faces) in the mesh's geometry object, and the tree is built the
+first time some pair of the mesh is to be computed exactly (its proxy nearer than the cull
+distance, or the witness points, or the exact geometry data asked for): the tree is put in the
+geometry object and both geometry data are made anew from the model (Pinocchio's distance
+functors are made with the data; every result proxy is then fetched again), and the query that
+asked is computed again from its start (:class:`TreeNeeded`). Where a mesh pair is computed,
+it is computed on the tree, so every figure is the eager tree's; a placeholder's result is
+never read.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-__all__ = ["MESH_CULL_M", "MeshCull", "add_proxies", "cull_data"]
+__all__ = ["MESH_CULL_M", "MeshCull", "TreeNeeded", "add_proxies", "cull_data", "mesh_tree"]
 
 MESH_CULL_M = 0.1
 """Below this proxy distance [m] a mesh pair's own distance is computed; above, the proxy's."""
 
+CELL_DIVISIONS = 16
+"""The cells of a mesh's finer bound (:meth:`MeshCull.cells_bound`): its box's longest side in so
+many."""
 
-@dataclass(frozen=True)
+_BOX_FACES = np.array([int(c) for c in "013032467475045051237276026064157173"]).reshape(12, 3)
+"""A box's 12 triangles, outward, its corners numbered by their bits (x: 4, y: 2, z: 1)."""
+
+
+def mesh_tree(vertices: np.ndarray, faces: np.ndarray) -> Any:
+    """The coal tree (``BVHModelOBBRSS``) of a mesh (``vertices (V, 3)``, ``faces (F, 3)``)."""
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(np.asarray(vertices, dtype=float))
+    bvh.addTriangles(np.asarray(faces, dtype=np.int64))
+    bvh.endModel()
+    return bvh
+
+
+def placeholder(vertices: np.ndarray) -> Any:
+    """The faces of the box bounding ``vertices`` as a 12-triangle tree (a mesh before its own)."""
+    lo, hi = np.min(vertices, axis=0), np.max(vertices, axis=0)
+    bits = (np.arange(8)[:, None] >> np.array([2, 1, 0])) & 1
+    return mesh_tree(np.where(bits == 1, hi, lo), _BOX_FACES)
+
+
+class TreeNeeded(Exception):
+    """A mesh pair is to be computed exactly, but its mesh has no tree yet (raised by ``update``).
+
+    Attributes:
+        pair: The mesh pair (its index in :attr:`MeshCull.pairs`).
+    """
+
+    def __init__(self, pair: int) -> None:
+        super().__init__(f"mesh pair {pair} needs its tree")
+        self.pair = pair
+
+
 class MeshCull:
-    """The mesh pairs, their proxies' pairs, and the geometry data that computes the proxies.
+    """The mesh pairs, their proxies' pairs, the geometry data, and the meshes' trees built so far.
+
+    Shared by the copies of a collision model (``dataclasses.replace``): building a tree makes
+    both data anew here, where every copy reads them.
 
     Attributes:
         pairs: ``(M,)`` the mesh pairs' indices (rows of the model's pairs).
         proxies: ``(M,)`` the index of each one's proxy pair in the geometry model.
-        data: Pinocchio ``GeometryData`` with the mesh pairs inactive (the proxies active).
         distance: The cull distance [m].
         gm: The geometry model.
+        data: Pinocchio ``GeometryData`` with the mesh pairs inactive (the proxies active).
+        full: ``GeometryData`` with the model's pairs active (the proxies inactive).
+        trees_built: The names of the geometry objects whose tree has been built, in order.
     """
 
-    pairs: np.ndarray
-    proxies: np.ndarray
-    data: Any
-    distance: float = MESH_CULL_M
+    def __init__(
+        self,
+        gm: Any,
+        n_pairs: int,
+        meshed: tuple[int, ...],
+        gjk_tolerance: float,
+        margin: float,
+        pending: dict[int, tuple[np.ndarray, np.ndarray]],
+        solids: dict[int, Any] | None = None,
+    ) -> None:
+        self.pairs = np.array(meshed, dtype=int)
+        self.proxies = n_pairs + np.arange(len(meshed), dtype=int)
+        self.distance = MESH_CULL_M + float(margin)
+        self.gm = gm
+        self.n_pairs = n_pairs
+        self.gjk_tolerance = gjk_tolerance
+        self.trees_built: list[str] = []
+        self._pending = dict(pending)  # geometry object -> (vertices, faces): no tree yet
+        self.solids = dict(solids or {})  # geometry object -> its MeshSolid (a closed mesh)
+        self._cell_boxes: dict[int, tuple[np.ndarray, np.ndarray, list[tuple[Any, Any]]]] = {}
+        self._sides = [
+            (int(gm.collisionPairs[p].first), int(gm.collisionPairs[p].second))
+            for p in self.pairs.tolist()
+        ]
+        self._renew()
 
-    gm: Any = None
+    def _renew(self) -> None:
+        """Both geometry data made from the model as it is now, and ``update`` with them."""
+        import pinocchio as pin
 
-    @cached_property
-    def update(self) -> Callable[[], list[float]]:
-        """``update()``, to call after each ``computeDistances`` on :attr:`data` (made once).
+        gm, n = self.gm, self.n_pairs
+        full, data = pin.GeometryData(gm), pin.GeometryData(gm)
+        for gd in (full, data):
+            for request in gd.distanceRequests:
+                request.gjk_tolerance = self.gjk_tolerance
+        for k in range(n, len(gm.collisionPairs)):  # the proxies: only in the cull's data
+            full.activeCollisionPairs[k] = False
+        for p in self.pairs.tolist():
+            data.activeCollisionPairs[p] = False
+        self.full, self.data = full, data
+        self.update = self._update()
 
-        It computes each mesh pair's own distance where its proxy is nearer than
-        :attr:`distance` (into ``data.distanceResults``) and returns the proxies' distances.
+    def build(self, objects: list[int]) -> None:
+        """Build the trees of those of ``objects`` (geometry object indices) that have none."""
+        todo = [g for g in dict.fromkeys(objects) if g in self._pending]
+        if not todo:
+            return
+        for g in todo:
+            vertices, faces = self._pending.pop(g)
+            obj = self.gm.geometryObjects[g]
+            obj.geometry = mesh_tree(vertices, faces)
+            self.trees_built.append(str(obj.name))
+        self._renew()
+
+    def build_for(self, pairs: list[int]) -> None:
+        """Build the trees the model's ``pairs`` (indices) need."""
+        gm = self.gm
+        self.build(
+            [
+                int(g)
+                for p in pairs
+                for g in (gm.collisionPairs[p].first, gm.collisionPairs[p].second)
+            ]
+        )
+
+    def build_near(self, need: TreeNeeded) -> None:
+        """Build the trees of the mesh pair that raised ``need``."""
+        self.build(list(self._sides[need.pair]))
+
+    def exact_data(self) -> Any:
+        """:attr:`full` with every mesh's tree built (every pair computed on the meshes)."""
+        self.build(list(self._pending))
+        return self.full
+
+    def _update(self) -> Callable[[float, bool], list[float]]:
+        """``update(limit, decide)``, to call after each ``computeDistances`` on :attr:`data`.
+
+        It computes each mesh pair's own distance where its proxy is nearer than ``limit``
+        (:attr:`distance`, or less: into ``data.distanceResults``) and returns the proxies'
+        distances; it raises :class:`TreeNeeded` instead when such a pair's mesh has no tree
+        yet. With ``decide`` (only whether the distances reach ``limit`` matters), a mesh
+        without its tree is first bounded by its cells (:meth:`cells_bound`): where they are
+        all ``limit`` away, that bound stands for the proxy's (at least ``limit``).
         """
         import pinocchio as pin
 
         every = list(self.data.distanceResults)
         proxies = [every[i] for i in self.proxies.tolist()]
-        pairs, data, limit, gm = self.pairs.tolist(), self.data, self.distance, self.gm
+        pairs, data, gm = self.pairs.tolist(), self.data, self.gm
+        ready = [a not in self._pending and b not in self._pending for a, b in self._sides]
+        bound = self.cells_bound
 
-        def update() -> list[float]:
+        def update(limit: float, decide: bool = False) -> list[float]:
             lbs = [r.min_distance for r in proxies]
-            for p, lb in zip(pairs, lbs, strict=True):
+            if min(lbs) >= limit:  # no part near any mesh's box
+                return lbs
+            for j, (p, lb, ok) in enumerate(zip(pairs, lbs, ready, strict=True)):
                 if lb < limit:
+                    if not ok:
+                        finer = bound(j, lb, limit) if decide else None
+                        if finer is None:
+                            raise TreeNeeded(j)
+                        lbs[j] = finer
+                        continue
                     pin.computeDistance(gm, data, p)
             return lbs
 
         return update
+
+    def cells_bound(self, j: int, lb: float, limit: float) -> float | None:
+        """A lower bound >= ``limit`` of mesh pair ``j``'s distance from its mesh's cells, or ``None``.
+
+        The mesh's triangles binned by their centroids on a grid of :data:`CELL_DIVISIONS`
+        along its box's longest side, each bin's triangles bounded by their own box (the boxes
+        together hold every triangle): the pair's distance is at least the nearest of these
+        boxes' (coal's distance from the robot part to each box near enough to matter, the
+        others bounded by the part's bounding sphere). ``None`` where some box is nearer than
+        ``limit``, where the other side is a mesh too, or where the part's centre is inside a
+        closed mesh (a collision however far its surface: the tree decides). Read at the
+        placements of the last ``computeDistances`` on :attr:`data`.
+        """
+        import coal
+
+        a, b = self._sides[j]
+        if (a in self._pending) == (b in self._pending):  # two meshes (or none pending)
+            return None
+        g, part = (a, b) if a in self._pending else (b, a)
+        Mg, Mp = self.data.oMg[g], self.data.oMg[part]
+        rel = Mg.actInv(Mp)  # the part in the mesh's frame
+        solid = self.solids.get(g)
+        if solid is not None and lb <= 0.0 and solid.contains(rel.translation[None, :])[0]:
+            return None
+        centre, half, boxes = self._cells(g)
+        geom = self.gm.geometryObjects[part].geometry
+        geom.computeLocalAABB()
+        c = rel.act(np.asarray(geom.aabb_center, dtype=float))
+        gap = np.linalg.norm(np.maximum(np.abs(centre - c) - half, 0.0), axis=1)
+        rough = gap - float(geom.aabb_radius)  # the part's bounding sphere to each box
+        best = float(rough.min())
+        near = np.flatnonzero(rough < limit)
+        if len(near):
+            request, result = coal.DistanceRequest(), coal.DistanceResult()
+            request.gjk_tolerance = self.gjk_tolerance
+            tf = coal.Transform3s(rel.rotation, rel.translation)
+            rest = np.delete(rough, near)
+            best = float(rest.min()) if len(rest) else np.inf
+            for k in near.tolist():
+                result.clear()
+                d = coal.distance(geom, tf, boxes[k][0], boxes[k][1], request, result)
+                if d < limit:
+                    return None
+                best = min(best, d)
+        return best if best >= limit else None
+
+    def _cells(self, g: int) -> tuple[np.ndarray, np.ndarray, list[tuple[Any, Any]]]:
+        """Mesh ``g``'s cell boxes: ``(centres (C, 3), half sides (C, 3), [(coal box, pose)])``."""
+        if g not in self._cell_boxes:
+            import coal
+
+            vertices, faces = self._pending[g]
+            tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]  # (F, 3, 3)
+            lo_t, hi_t = tri.min(axis=1), tri.max(axis=1)
+            lo, hi = lo_t.min(axis=0), hi_t.max(axis=0)
+            side = max(float((hi - lo).max()) / CELL_DIVISIONS, 1e-9)
+            cell = np.floor((tri.mean(axis=1) - lo) / side).astype(np.int64)
+            cell = np.clip(cell, 0, CELL_DIVISIONS)
+            n1 = CELL_DIVISIONS + 1
+            key = (cell[:, 0] * n1 + cell[:, 1]) * n1 + cell[:, 2]
+            order = np.argsort(key, kind="stable")
+            starts = np.flatnonzero(np.r_[True, key[order][1:] != key[order][:-1]])
+            box_lo = np.minimum.reduceat(lo_t[order], starts)
+            box_hi = np.maximum.reduceat(hi_t[order], starts)
+            centre, half = (box_lo + box_hi) / 2.0, (box_hi - box_lo) / 2.0
+            boxes = [
+                (coal.Box(*np.maximum(2.0 * h, 1e-9)), coal.Transform3s(np.eye(3), c))
+                for c, h in zip(centre, half, strict=True)
+            ]
+            self._cell_boxes[g] = (centre, half, boxes)
+        return self._cell_boxes[g]
 
 
 def add_proxies(gm: Any, n_pairs: int, first: int, bodies: list[Any]) -> tuple[int, ...]:
@@ -119,24 +322,19 @@ def add_proxies(gm: Any, n_pairs: int, first: int, bodies: list[Any]) -> tuple[i
 
 
 def cull_data(
-    gm: Any, n_pairs: int, meshed: tuple[int, ...], gjk_tolerance: float, margin: float
+    gm: Any,
+    n_pairs: int,
+    meshed: tuple[int, ...],
+    gjk_tolerance: float,
+    margin: float,
+    pending: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
+    solids: dict[int, Any] | None = None,
 ) -> MeshCull:
-    """The geometry data computing the proxies instead of the mesh pairs.
+    """The geometry data computing the proxies instead of the mesh pairs, and the meshes' trees.
 
     The cull distance is :data:`MESH_CULL_M` beyond the ``margin`` [m] (the seam NLP linearises
-    pairs within 0.02 m of the margin: a culled pair is never among them).
+    pairs within 0.02 m of the margin: a culled pair is never among them). ``pending``: the
+    geometry objects holding a :func:`placeholder`, with their meshes (built when needed);
+    ``solids``: the closed meshes' :class:`~weldopt.planning.cell.solid.MeshSolid` by object.
     """
-    import pinocchio as pin
-
-    gd = pin.GeometryData(gm)
-    for request in gd.distanceRequests:
-        request.gjk_tolerance = gjk_tolerance
-    for p in meshed:
-        gd.activeCollisionPairs[p] = False
-    return MeshCull(
-        pairs=np.array(meshed, dtype=int),
-        proxies=n_pairs + np.arange(len(meshed), dtype=int),
-        data=gd,
-        distance=MESH_CULL_M + float(margin),
-        gm=gm,
-    )
+    return MeshCull(gm, n_pairs, meshed, gjk_tolerance, margin, pending or {}, solids)

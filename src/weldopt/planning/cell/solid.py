@@ -37,6 +37,7 @@ __all__ = [
     "Insides",
     "solid_pairs",
     "is_closed",
+    "merge_vertices",
     "check_mesh_triangles",
     "check_cell_triangles",
 ]
@@ -84,12 +85,109 @@ def check_cell_triangles(counts: dict[str, int]) -> None:
         )
 
 
-def is_closed(vertices: np.ndarray, faces: np.ndarray) -> bool:
-    """Whether the triangles close a volume (trimesh's ``is_watertight``, vertices merged)."""
-    import trimesh
+MERGE_DIGITS = 8
+"""Vertices merge when their coordinates rounded to this many decimals [m] agree (trimesh's
+``tol.merge`` = 1e-8: :func:`merge_vertices` and :func:`is_closed` decide as trimesh does)."""
 
-    mesh = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces), process=True)
-    return bool(mesh.is_watertight)
+_MIX = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], dtype=np.uint64)
+
+
+def _distinct_rows(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of ``key`` ``(n, 3)`` int64 in the order they first occur.
+
+    Returns:
+        ``(first, inverse)``: ``first`` ``(u,)`` the index of each distinct row's first
+        occurrence, in increasing order; ``inverse`` ``(n,)`` each row's position in ``first``
+        (``key[first][inverse] == key``). What trimesh's ``unique_rows(keep_order=True)``
+        returns, by a hash of each row sorted stably (each run of equal hashes in increasing
+        index, so its head is the first occurrence), every row then compared with its run's
+        head: were two different rows to share a hash, trimesh's own function answers.
+    """
+    n = len(key)
+    k = key.view(np.uint64)
+    h = k[:, 0] * _MIX[0]  # wraps modulo 2**64: a hash of the row
+    h += k[:, 1] * _MIX[1]
+    h += k[:, 2] * _MIX[2]
+    h ^= h >> np.uint64(29)
+    order = np.argsort(h, kind="stable")
+    hs = h[order]
+    start = np.empty(n, dtype=bool)
+    start[:1] = True
+    np.not_equal(hs[1:], hs[:-1], out=start[1:])
+    run = np.cumsum(start) - 1  # each sorted row's run
+    heads = order[start]  # the first occurrence of each run
+    rank = np.argsort(heads)  # the runs in order of first occurrence
+    position = np.empty(len(heads), dtype=np.int64)
+    position[rank] = np.arange(len(heads))
+    inverse = np.empty(n, dtype=np.int64)
+    inverse[order] = position[run]
+    first = heads[rank]
+    if not np.array_equal(key[first][inverse], key):  # two rows share a hash: the exact way
+        from trimesh.grouping import unique_rows
+
+        first, inverse = unique_rows(key, keep_order=True)
+        return np.asarray(first, dtype=np.int64), np.asarray(inverse, dtype=np.int64)
+    return first, inverse
+
+
+def merge_key(vertices: np.ndarray) -> np.ndarray:
+    """``(V, 3)`` int64: the vertices on the merge grid (trimesh's ``merge_vertices`` key)."""
+    return np.round(np.asarray(vertices, dtype=float) * float(10**MERGE_DIGITS)).astype(np.int64)
+
+
+def merge_vertices(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge coincident vertices as trimesh's ``process=True`` does (every vertex used).
+
+    Args:
+        vertices: ``(n, 3)`` finite [m], e.g. the three corners of each triangle in turn.
+
+    Returns:
+        ``(merged (V, 3), inverse (n,))``: each group of vertices equal on the merge grid
+        (:data:`MERGE_DIGITS`) kept as its first member, in the order the groups first occur
+        (trimesh's order), and each input vertex's index in ``merged``.
+    """
+    v = np.asarray(vertices, dtype=float)
+    first, inverse = _distinct_rows(merge_key(v))
+    return v[first], inverse
+
+
+def is_closed(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether the triangles close a volume: trimesh's ``is_watertight`` after its vertex merge.
+
+    Every edge of the triangles, its vertices merged on the grid of :data:`MERGE_DIGITS`,
+    shared by exactly two triangles (counted in numpy: the sorted edge keys come in pairs);
+    a mesh this cannot take as it is (non-finite vertices, indices out of range, no triangles)
+    is decided by trimesh itself.
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces)
+    usable = (
+        v.ndim == 2
+        and v.shape[1] == 3
+        and f.ndim == 2
+        and f.shape[1] == 3
+        and len(f) > 0
+        and f.dtype.kind in "iu"
+        and bool(np.isfinite(v).all())
+    )
+    if usable:
+        f = f.astype(np.int64, copy=False)
+        usable = int(f.min()) >= 0 and int(f.max()) < len(v)
+    if not usable:
+        import trimesh
+
+        return bool(trimesh.Trimesh(v, f, process=True).is_watertight)
+    used = np.zeros(len(v), dtype=bool)
+    used[f] = True
+    group = np.zeros(len(v), dtype=np.int64)  # unused vertices: never in an edge
+    group[used] = _distinct_rows(merge_key(v[used]))[1]
+    g = group[f]
+    a, b = g.ravel(), g[:, [1, 2, 0]].ravel()  # the edges (0, 1), (1, 2), (2, 0) of each
+    edges = np.minimum(a, b) * (int(group.max()) + 1) + np.maximum(a, b)
+    edges.sort()
+    if len(edges) % 2:  # an odd number of edges cannot pair up
+        return False
+    return bool(np.all(edges[0::2] == edges[1::2]) and np.all(edges[1:-1:2] != edges[2::2]))
 
 
 @dataclass(frozen=True)
