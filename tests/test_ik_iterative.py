@@ -215,10 +215,12 @@ def test_property_each_step_is_the_course_rule(robot, seed, method, jacobian):
         np.testing.assert_allclose(res.q, ref[k], rtol=0.0, atol=1e-8, err_msg=f"step {k}")
 
 
-def test_fast_step_and_svd_step_are_both_exercised_and_agree(robot):
-    """The undamped LU step is taken only where it is the rule's step; else the SVD is."""
+def test_fast_step_and_svd_step_are_both_exercised_and_agree(robot, monkeypatch):
+    """The undamped LU step is taken only where it is the rule's step; else the SVD is (the
+    solver's own path, without its SX kernels: tests/test_ik_kernel.py compares the two)."""
     from weldopt.kinematics import ik_iterative
 
+    monkeypatch.setattr(ik_iterative, "_kernels", lambda robot, frame: None)
     rng = np.random.default_rng(3)
     used = {"fast": 0, "svd": 0}
     fast, svd = ik_iterative._fast_step, ik_iterative._svd

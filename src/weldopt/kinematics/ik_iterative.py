@@ -9,6 +9,10 @@ configuration.
 The solver takes the robot as a :class:`~weldopt.kinematics.ik_inputs.KinematicModel` (``fk``,
 ``operational``, ``jacobian``, ``limits``) and does not import :mod:`weldopt.kinematics.robot`,
 which imports it (one-way dependency).
+
+With the analytic Jacobian most iterations are taken by CasADi SX functions of the robot
+(:mod:`weldopt.kinematics.ik_kernel`), which hand every iteration they cannot show to be the
+rule's, and every stop but a clear convergence, back to the path written out here.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from weldopt.core.arrays import readonly
 from weldopt.core.rotations import EULER_COS_BETA_TOL, euler_zyx_rate_rows
 from weldopt.errors import EulerSingularity, InputError
+from weldopt.kinematics import ik_kernel
 from weldopt.kinematics.ik_inputs import LIMIT_TOL, KinematicModel, check_frame, check_poses
 from weldopt.kinematics.ik_scalar import pose_ok
 
@@ -85,6 +90,20 @@ def _lapack_module() -> Any:
 
 
 _EYE6 = np.eye(6)
+
+_RES, _DP, _ANG, _CODE, _DAMPED, _WITHIN = (
+    ik_kernel.RES,
+    ik_kernel.DP,
+    ik_kernel.ANG,
+    ik_kernel.CODE,
+    ik_kernel.DAMPED,
+    ik_kernel.WITHIN,
+)
+
+
+def _kernels(robot: KinematicModel, frame: str) -> ik_kernel.IterationKernels | None:
+    """The SX iteration kernels of the robot and frame (:mod:`weldopt.kinematics.ik_kernel`)."""
+    return ik_kernel.iteration_kernels(robot, frame)
 
 
 def _fast_step(
@@ -301,16 +320,67 @@ def solve_ik_iterative(
             raise InputError(f"q0 must be 6 finite joint values [rad], got shape {q.shape}")
     pt = [v[3], v[7], v[11]]
     Rt = [v[0:3], v[4:7], v[8:11]]
-    X_target = pt + _euler(Rt)  # raises EulerSingularity for the target itself
+    X_angles = _euler(Rt)  # raises EulerSingularity for the target itself
+    X_target = pt + X_angles
     analytic = jacobian == "analytic"
+    newton = method == "newton"
     c_dls2 = (_SIGMA_MARGIN * singular_threshold) ** 2
 
-    pose_jacobian = robot.pose_jacobian_function(frame)
+    kernels = _kernels(robot, frame) if analytic else None
+    if kernels is not None:
+        st = kernels.a
+        st[0:6] = q
+        st[6:22] = v
+        st[22:25] = X_angles
+        st[25:32] = (
+            tol,
+            c_dls2,
+            1.0 if newton else 0.0,
+            math.inf if max_step is None else max_step,
+            step_tol,
+            damping,
+            singular_threshold,
+        )
+    pose_jacobian: Any = None
     damped = False  # DLS damped the previous step
     history: list[float] = []
     status = "max_iterations"
     it = 0
+    within: bool | None = None
+    side = 0  # the kernels' state vector that holds q: kernels.a (0) or kernels.b (1)
+    kernel_on = kernels is not None
     while True:
+        if kernel_on and kernels is not None:
+            # the SX kernels take the iterations they can prove (ik_kernel): until one hands
+            # the iterate back (code 1: not proven, 2: hand back) or converges (3)
+            calls, states = kernels.calls, kernels.states
+            kind = 2 if newton else 1 if damped else 0
+            code = 2.0
+            while it < max_iter:
+                calls[kind][side]()
+                out = states[1 - side]
+                code = out.item(_CODE)
+                if code == 0.0:
+                    history.append(out.item(_RES))
+                    it += 1
+                    side = 1 - side
+                    if not newton:
+                        kind = 1 if out.item(_DAMPED) else 0
+                elif code == 1.0 and kind == 0:
+                    kind = 1  # the damped kernel at the same iterate (the rule's SVD step)
+                else:
+                    break
+            q = states[side][0:6].copy()
+            if code == 3.0:  # converged, both errors below tol - band (see ik_kernel)
+                dp, ang = out.item(_DP), out.item(_ANG)
+                history.append(out.item(_RES))
+                within = out.item(_WITHIN) != 0.0
+                status = "converged"
+                break
+            damped = kind == 1
+            kernel_on = False  # this iterate by the solver's own path
+        if pose_jacobian is None:
+            pose_jacobian = robot.pose_jacobian_function(frame)
         F, Jg = pose_jacobian(q)
         rows = F.tolist()
         dp, ang = _errors(rows, pt, Rt)
@@ -376,13 +446,19 @@ def solve_ik_iterative(
             break
         q = q + dq
         it += 1
-    lower, upper = robot.limits.position_lower.tolist(), robot.limits.position_upper.tolist()
-    within = all(
-        lo - LIMIT_TOL <= x <= hi + LIMIT_TOL
-        for x, lo, hi in zip(q.tolist(), lower, upper, strict=True)
-    )
+        if kernels is not None:  # back to the kernels from the new iterate
+            kernels.states[side][0:6] = q
+            kernel_on = True
+    if within is None:
+        lower, upper = robot.limits.position_lower.tolist(), robot.limits.position_upper.tolist()
+        within = all(
+            lo - LIMIT_TOL <= x <= hi + LIMIT_TOL
+            for x, lo, hi in zip(q.tolist(), lower, upper, strict=True)
+        )
     converged = status == "converged"
-    return IterativeIKResult(
+    # the frozen dataclass's fields set at once (its __init__ sets them one by one)
+    result = object.__new__(IterativeIKResult)
+    result.__dict__.update(
         q=readonly(q),
         converged=converged,
         status=status,
@@ -396,3 +472,4 @@ def solve_ik_iterative(
         time=time.perf_counter() - t_start,
         history=readonly(np.array(history)),
     )
+    return result
