@@ -267,3 +267,35 @@ def test_bad_input_raises_the_same_errors_with_and_without_kernels():
         with python_path(), pytest.raises(weldopt.InputError) as b:
             robot.ik_iterative(*args)
         assert str(a.value) == str(b.value)
+
+
+def test_two_threads_solving_with_one_robot_get_the_answers_of_one_thread() -> None:
+    """Each thread has its own kernels' state vectors: interleaved solves do not mix."""
+    import sys
+    import threading
+
+    robot = ROBOTS["simsys6"]
+    rng = np.random.default_rng(7)
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    qs = rng.uniform(lo * 0.8, hi * 0.8, size=(150, 6))
+    targets = [robot.fk(q) for q in qs]
+    starts = qs + rng.uniform(-0.2, 0.2, size=qs.shape)
+    alone = [robot.ik_iterative(T, q0).q for T, q0 in zip(targets, starts, strict=True)]
+    got: dict[int, list[np.ndarray]] = {}
+
+    def run(k: int) -> None:
+        got[k] = [robot.ik_iterative(T, q0).q for T, q0 in zip(targets, starts, strict=True)]
+
+    saved = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads between (almost) any two bytecodes
+    try:
+        threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(saved)
+    for k in range(2):
+        for a, b in zip(got[k], alone, strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -44,6 +44,7 @@ through unchanged, so that two buffers can alternate as input and output without
 from __future__ import annotations
 
 import math
+import threading
 import weakref
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -467,7 +468,7 @@ class IterationKernels:
         self.calls = tuple((k.forward, k.backward) for k in bound)
 
 
-_cache: weakref.WeakKeyDictionary[Any, dict[str, IterationKernels | None]] = (
+_cache: weakref.WeakKeyDictionary[Any, dict[tuple[int, str], IterationKernels | None]] = (
     weakref.WeakKeyDictionary()
 )
 
@@ -506,9 +507,9 @@ def _build(robot: Any, frame: str) -> IterationKernels | None:
 def iteration_kernels(robot: Any, frame: str) -> IterationKernels | None:
     """The kernels of ``robot`` and ``frame`` (``"flange"`` or ``"tcp"``), cached per robot.
 
-    None when the robot does not give six MDH rows whose product is its FK. Not thread-safe,
-    like :class:`~weldopt.kinematics.robot.Robot` (one pair of state vectors per robot and
-    frame).
+    None when the robot does not give six MDH rows whose product is its FK. Each thread gets
+    its own (a pair of state vectors is written by every call), so that solves of one robot in
+    two threads do not share them.
     """
     try:
         per = _cache.get(robot)
@@ -516,6 +517,7 @@ def iteration_kernels(robot: Any, frame: str) -> IterationKernels | None:
         return None
     if per is None:
         per = _cache[robot] = {}
-    if frame not in per:
-        per[frame] = _build(robot, frame)
-    return per[frame]
+    key = (threading.get_ident(), frame)
+    if key not in per:
+        per[key] = _build(robot, frame)
+    return per[key]
