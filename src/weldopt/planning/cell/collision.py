@@ -584,41 +584,13 @@ def check_motion(
         )
     min_proven = float(proven.min())
     if min_proven < model.margin:  # the first bound does not close: refine before refusing
-        from weldopt.planning.cell.proof import refine
+        from weldopt.planning.cell.proof import refine, refusal
 
         assert qd is not None
         refined = refine(model, q, qd, dt, d)
         if refined.open is not None:
-            raise _refused(model, refined.open, what, where)
+            o = refined.open
+            raise CollisionFound(refusal(model, o, what, where), sample=o.interval)
         min_proven = refined.min_proven_m
     return Clearance(float(d[k, p]), part, body, int(k), min_proven, len(q), len(model.pairs))
 
-
-def _refused(model: CollisionModel, o: Any, what: str, where: Any) -> CollisionFound:
-    """The refusal for where the refined proof stops (:class:`weldopt.planning.cell.proof.Open`)."""
-    from weldopt.planning.cell.proof import MAX_CONFIGURATIONS, MAX_DEPTH
-
-    _, body = model.pair_name(o.pair)
-    part = model.pair_subject(o.pair)
-    span = f"between {where(o.interval)} and {where(o.interval + 1)}"
-    m = f"(the margin is {model.margin * 1e3:.3g} mm)"
-    if o.confirmed:
-        kind = "collision" if o.distance_m <= 0.0 else "collision margin violated"
-        return CollisionFound(
-            f"{kind} in {what} {span}, {o.s0:.4g} of the way (the cubic Hermite interpolation "
-            f"of the samples, bisection depth {o.depth}): {part} is "
-            f"{o.distance_m * 1e3:.2f} mm from {body!r} {m}",
-            sample=o.interval,
-        )
-    limit = (
-        f"{MAX_CONFIGURATIONS} interpolated configurations per check"
-        if o.work_limit
-        else f"depth {MAX_DEPTH}"
-    )
-    return CollisionFound(
-        f"collision not excluded in {what} {span}: from {o.s0:.4g} to {o.s1:.4g} of the way, "
-        f"after bisecting the interval {o.depth} times (the limit: {limit}), {part} "
-        f"is {o.distance_m * 1e3:.2f} mm from {body!r} but may still move {o.bound_m * 1e3:.2f} "
-        f"mm {m}; use a smaller timing.dt",
-        sample=o.interval,
-    )

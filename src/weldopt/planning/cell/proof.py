@@ -26,7 +26,15 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["MAX_CONFIGURATIONS", "MAX_DEPTH", "Open", "Refined", "hermite_midpoint", "refine"]
+__all__ = [
+    "MAX_CONFIGURATIONS",
+    "MAX_DEPTH",
+    "Open",
+    "Refined",
+    "hermite_midpoint",
+    "refine",
+    "refusal",
+]
 
 MAX_DEPTH = 8
 """Bisections of one interval at most: the finest half is ``dt / 256`` long."""
@@ -234,4 +242,37 @@ def _limit(
         bound,
         n_conf,
         work_limit=depth < MAX_DEPTH,
+    )
+
+
+def refusal(model: Any, o: Open, what: str, where: Any) -> str:
+    """The refusal's message for where the proof stops (its sample is ``o.interval``).
+
+    Args:
+        model: The :class:`~weldopt.planning.cell.collision.CollisionModel`.
+        o: Where :func:`refine` stopped.
+        what: What the samples are (``"seam 'upper'"``).
+        where: ``where(k) -> str``: where sample ``k`` is.
+    """
+    _, body = model.pair_name(o.pair)
+    part = model.pair_subject(o.pair)
+    span = f"between {where(o.interval)} and {where(o.interval + 1)}"
+    m = f"(the margin is {model.margin * 1e3:.3g} mm)"
+    if o.confirmed:
+        kind = "collision" if o.distance_m <= 0.0 else "collision margin violated"
+        return (
+            f"{kind} in {what} {span}, {o.s0:.4g} of the way (the cubic Hermite interpolation "
+            f"of the samples, bisection depth {o.depth}): {part} is "
+            f"{o.distance_m * 1e3:.2f} mm from {body!r} {m}"
+        )
+    limit = (
+        f"{MAX_CONFIGURATIONS} interpolated configurations per check"
+        if o.work_limit
+        else f"depth {MAX_DEPTH}"
+    )
+    return (
+        f"collision not excluded in {what} {span}: from {o.s0:.4g} to {o.s1:.4g} of the way, "
+        f"after bisecting the interval {o.depth} times (the limit: {limit}), {part} "
+        f"is {o.distance_m * 1e3:.2f} mm from {body!r} but may still move {o.bound_m * 1e3:.2f} "
+        f"mm {m}; use a smaller timing.dt"
     )
