@@ -68,12 +68,13 @@ def _kernel_errors(robot, frame, q, T):
     """The fast kernel's (position, rotation) errors of ``q`` against the target ``T``."""
     k = ik_kernel.iteration_kernels(robot, frame)
     assert k is not None
-    s = k.a
-    s[:] = 0.0
-    s[ik_kernel.Q : ik_kernel.Q + 6] = q
-    s[ik_kernel.TARGET : ik_kernel.TARGET + 16] = T.ravel()
-    s[ik_kernel.TOL] = 1.0
-    s[ik_kernel.MAX_STEP] = math.inf
+    k.a[:] = 0.0
+    k.a[ik_kernel.Q : ik_kernel.Q + 6] = q
+    p = k.params
+    p[:] = 0.0
+    p[ik_kernel.TARGET : ik_kernel.TARGET + 16] = T.ravel()
+    p[ik_kernel.TOL] = 1.0
+    p[ik_kernel.MAX_STEP] = math.inf
     k.calls[0][0]()
     return k.b[ik_kernel.DP], k.b[ik_kernel.ANG]
 
@@ -222,8 +223,9 @@ def test_singular_stalled_and_euler_statuses_are_the_python_paths():
 
 
 def test_each_kernel_code_is_exercised():
-    """Over starts near the wrist singularity and away from it, the fast, the damped and the
-    Newton kernels all take steps, hand iterates back and see convergence."""
+    """Over starts near the wrist singularity and away from it, the kernels all take their
+    steps (the damped ones damped and not), the fast ones hand iterates back, the Newton and
+    the convergence kernel see convergence, the damped tail hands an iterate back."""
     robot = ROBOTS["simsys6"]
     k = ik_kernel.iteration_kernels(robot, "flange")
     assert k is not None
@@ -239,7 +241,7 @@ def test_each_kernel_code_is_exercised():
 
         return g
 
-    k.calls = tuple(tuple(counted(kind, side) for side in (0, 1)) for kind in (0, 1, 2))
+    k.calls = tuple(tuple(counted(kind, side) for side in (0, 1)) for kind in range(len(calls)))
     try:
         rng = np.random.default_rng(11)
         for i in range(60):
@@ -254,7 +256,8 @@ def test_each_kernel_code_is_exercised():
                 robot.ik_iterative(T, q0, method=method)
     finally:
         k.calls = calls
-    for code in ((0, 0), (0, 1), (0, 3), (1, 0), (1, 2), (2, 0), (2, 3)):
+    expected = [(0, 0), (0, 1), (1, -1), (1, 0), (2, 0), (2, 3), (3, 1), (3, 3), (4, -1), (4, 0)]
+    for code in [*expected, (4, 2)]:
         assert code in seen, (code, sorted(seen))
 
 

@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from weldopt.core.arrays import readonly
 from weldopt.core.rotations import EULER_COS_BETA_TOL, euler_zyx_rate_rows
 from weldopt.errors import EulerSingularity, InputError
 from weldopt.kinematics import ik_kernel
@@ -90,13 +89,13 @@ def _lapack_module() -> Any:
 
 
 _EYE6 = np.eye(6)
+_INF = math.inf
 
-_RES, _DP, _ANG, _CODE, _DAMPED, _WITHIN = (
+_RES, _DP, _ANG, _CODE, _WITHIN = (
     ik_kernel.RES,
     ik_kernel.DP,
     ik_kernel.ANG,
     ik_kernel.CODE,
-    ik_kernel.DAMPED,
     ik_kernel.WITHIN,
 )
 
@@ -162,16 +161,61 @@ def _pose_floats(T: object) -> list[float] | None:
     return None
 
 
-def _euler(R: list[list[float]]) -> list[float]:
-    """Euler ZYX angles of a rotation's rows, by :func:`~weldopt.core.rotations.euler_zyx`."""
-    cb = math.hypot(R[0][0], R[1][0])
+def _euler(v: list[float]) -> list[float]:
+    """Euler ZYX angles of a pose's 16 entries (row-major), by ``euler_zyx``'s formulas."""
+    cb = math.hypot(v[0], v[4])
     if cb < EULER_COS_BETA_TOL:
         raise EulerSingularity(cb, EULER_COS_BETA_TOL)
     return [
-        math.atan2(R[1][0] / cb, R[0][0] / cb),
-        math.atan2(-R[2][0], cb),
-        math.atan2(R[2][1] / cb, R[2][2] / cb),
+        math.atan2(v[4] / cb, v[0] / cb),
+        math.atan2(-v[8], cb),
+        math.atan2(v[9] / cb, v[10] / cb),
     ]
+
+
+def _check_options(
+    tol: Any,
+    damping: Any,
+    singular_threshold: Any,
+    step_tol: Any,
+    fd_step: Any,
+    max_step: Any,
+    max_iter: Any,
+) -> None:
+    """The options' checks one by one.
+
+    Raises:
+        InputError: The first option out of its range, named.
+    """
+    positive = (
+        ("tol", tol),
+        ("damping", damping),
+        ("singular_threshold", singular_threshold),
+        ("step_tol", step_tol),
+        ("fd_step", fd_step),
+    )
+    for name, value in positive:
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+            raise InputError(f"{name} must be a positive finite number, got {value!r}")
+    if max_step is not None and not (math.isfinite(max_step) and max_step > 0.0):
+        raise InputError(f"max_step must be a positive finite number or None, got {max_step!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+        raise InputError(f"max_iter must be an integer >= 0, got {max_iter!r}")
+
+
+def _q0_list(q0: object) -> list[float]:
+    """``q0`` as 6 floats, checked.
+
+    Raises:
+        InputError: Not numeric, not 6 values or not finite.
+    """
+    try:
+        q = np.array(q0, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"q0 must be numeric, got {q0!r}") from None
+    if q.shape != (6,) or not np.all(np.isfinite(q)):
+        raise InputError(f"q0 must be 6 finite joint values [rad], got shape {q.shape}")
+    return cast("list[float]", q.tolist())
 
 
 def _errors(rows: list[list[float]], pt: list[float], Rt: list[list[float]]) -> tuple[float, float]:
@@ -287,60 +331,85 @@ def solve_ik_iterative(
         raise InputError(f"unknown Jacobian {jacobian!r}; choose 'analytic' or 'numeric'")
     if method not in ("newton", "dls"):
         raise InputError(f"unknown method {method!r}; choose 'newton' or 'dls'")
-    positive = (
-        ("tol", tol),
-        ("damping", damping),
-        ("singular_threshold", singular_threshold),
-        ("step_tol", step_tol),
-        ("fd_step", fd_step),
-    )
-    for name, value in positive:
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-            raise InputError(f"{name} must be a positive finite number, got {value!r}")
-    if max_step is not None and not (math.isfinite(max_step) and max_step > 0.0):
-        raise InputError(f"max_step must be a positive finite number or None, got {max_step!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
-        raise InputError(f"max_iter must be an integer >= 0, got {max_iter!r}")
+    # the common case, float options within their ranges, in one test (about 1 us less than
+    # the checks one by one, which word the error otherwise)
+    if not (
+        type(tol) is float
+        and type(damping) is float
+        and type(singular_threshold) is float
+        and type(step_tol) is float
+        and type(fd_step) is float
+        and 0.0 < tol < _INF
+        and 0.0 < damping < _INF
+        and 0.0 < singular_threshold < _INF
+        and 0.0 < step_tol < _INF
+        and 0.0 < fd_step < _INF
+        and (max_step is None or (type(max_step) is float and 0.0 < max_step < _INF))
+        and type(max_iter) is int
+        and max_iter >= 0
+    ):
+        _check_options(tol, damping, singular_threshold, step_tol, fd_step, max_step, max_iter)
     frame = check_frame(frame)
-    v = _pose_floats(T)
-    if v is None:  # the full check words the error (or accepts what the fast test did not)
-        A, _ = check_poses(T)
-        if A.shape[0] != 1 or np.ndim(cast("npt.ArrayLike", T)) != 2:
-            raise InputError(f"T must have shape (4, 4), got {np.shape(cast('npt.ArrayLike', T))}")
-        v = A[0].ravel().tolist()
-    if type(q0) is np.ndarray and q0.shape == (6,) and q0.dtype == np.float64:
-        q = q0.copy()
-    else:
-        try:
-            q = np.array(q0, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"q0 must be numeric, got {q0!r}") from None
-    if q.shape != (6,) or not math.isfinite(sum(q.tolist())):
-        if q.shape != (6,) or not np.all(np.isfinite(q)):
-            raise InputError(f"q0 must be 6 finite joint values [rad], got shape {q.shape}")
-    pt = [v[3], v[7], v[11]]
-    Rt = [v[0:3], v[4:7], v[8:11]]
-    X_angles = _euler(Rt)  # raises EulerSingularity for the target itself
-    X_target = pt + X_angles
     analytic = jacobian == "analytic"
     newton = method == "newton"
     c_dls2 = (_SIGMA_MARGIN * singular_threshold) ** 2
-
+    check_below = math.sqrt(tol)
     kernels = _kernels(robot, frame) if analytic else None
+    v: list[float] | None = None  # the target's 16 floats (for the solver's own path)
+    X_angles: list[float] | None = None  # its Euler angles (the same)
+    cb = 1.0
+    prepared = False
+    # the kernels' parameters from TOL on (ik_kernel)
+    settings = (
+        tol,
+        c_dls2,
+        _INF if max_step is None else max_step,
+        step_tol,
+        damping,
+        singular_threshold,
+    )
+    if (
+        kernels is not None
+        and type(T) is np.ndarray
+        and T.shape == (4, 4)
+        and T.dtype == np.float64
+    ):
+        # the pose test and the target's Euler angles by the kernels' prepare function, which
+        # also fills their parameter vector (about 2 us less than pose_ok and _euler)
+        cb = math.hypot(T.item(0), T.item(4))
+        raw = kernels.raw
+        raw[0:16] = T.reshape(16)
+        raw[ik_kernel.RAW_CB :] = (cb, *settings)
+        kernels.prepare()
+        prepared = kernels.params.item(ik_kernel.POSE_OK) != 0.0
+    if not prepared:
+        v = _pose_floats(T)
+        if v is None:  # the full check words the error (or accepts what the fast test did not)
+            A, _ = check_poses(T)
+            if A.shape[0] != 1 or np.ndim(cast("npt.ArrayLike", T)) != 2:
+                raise InputError(
+                    f"T must have shape (4, 4), got {np.shape(cast('npt.ArrayLike', T))}"
+                )
+            v = A[0].ravel().tolist()
+    qv = None
+    if type(q0) is np.ndarray and q0.shape == (6,) and q0.dtype == np.float64:
+        qv = q0.tolist()
+    if qv is None or not math.isfinite(sum(qv)):
+        qv = _q0_list(q0)  # the full conversion and checks word the error
+    if prepared:  # _euler's test for the target itself
+        if cb < EULER_COS_BETA_TOL:
+            raise EulerSingularity(cb, EULER_COS_BETA_TOL)
+    else:
+        assert v is not None
+        X_angles = _euler(v)  # raises EulerSingularity for the target itself
+    q: np.ndarray
     if kernels is not None:
-        st = kernels.a
-        st[0:6] = q
-        st[6:22] = v
-        st[22:25] = X_angles
-        st[25:32] = (
-            tol,
-            c_dls2,
-            1.0 if newton else 0.0,
-            math.inf if max_step is None else max_step,
-            step_tol,
-            damping,
-            singular_threshold,
-        )
+        kernels.a[0:6] = qv
+        if not prepared:
+            assert X_angles is not None and v is not None
+            kernels.params[:] = [*v, *X_angles, *settings, 1.0]
+    else:
+        q = np.array(qv)
     pose_jacobian: Any = None
     damped = False  # DLS damped the previous step
     history: list[float] = []
@@ -356,31 +425,54 @@ def solve_ik_iterative(
             calls, states = kernels.calls, kernels.states
             kind = 2 if newton else 1 if damped else 0
             code = 2.0
+            check = False
             while it < max_iter:
+                if check:  # likely converged: the convergence kernel alone first (ik_kernel)
+                    calls[3][side]()
+                    out = states[1 - side]
+                    code = out.item(_CODE)
+                    if code == 3.0:
+                        within = out.item(_WITHIN) != 0.0
+                        break
                 calls[kind][side]()
                 out = states[1 - side]
                 code = out.item(_CODE)
-                if code == 0.0:
-                    history.append(out.item(_RES))
+                if code == 1.0 and kind == 0:
+                    # not proven: the damped step at the same iterate (the rule's SVD step),
+                    # by the damped tail from what the fast kernel wrote (its J_g, e, errors)
+                    kind = 1
+                    calls[4][side]()
+                    out = states[1 - side]
+                    code = out.item(_CODE)
+                if code <= 0.0:  # a step (-1: damped)
+                    res = out.item(_RES)
+                    history.append(res)
                     it += 1
                     side = 1 - side
+                    # the residual at the iterate before the step below sqrt(tol): the
+                    # convergence is quadratic, this iterate is then most likely converged
+                    check = res < check_below
                     if not newton:
-                        kind = 1 if out.item(_DAMPED) else 0
-                elif code == 1.0 and kind == 0:
-                    kind = 1  # the damped kernel at the same iterate (the rule's SVD step)
+                        kind = 1 if code else 0
                 else:
                     break
             q = states[side][0:6].copy()
             if code == 3.0:  # converged, both errors below tol - band (see ik_kernel)
                 dp, ang = out.item(_DP), out.item(_ANG)
                 history.append(out.item(_RES))
-                within = out.item(_WITHIN) != 0.0
                 status = "converged"
                 break
             damped = kind == 1
             kernel_on = False  # this iterate by the solver's own path
         if pose_jacobian is None:
             pose_jacobian = robot.pose_jacobian_function(frame)
+            if v is None or X_angles is None:  # prepared by the kernels
+                assert kernels is not None
+                v = cast("np.ndarray", T).ravel().tolist()
+                X_angles = kernels.params[ik_kernel.X_ANG : ik_kernel.X_ANG + 3].tolist()
+            pt = [v[3], v[7], v[11]]
+            Rt = [v[0:3], v[4:7], v[8:11]]
+            X_target = pt + X_angles
         F, Jg = pose_jacobian(q)
         rows = F.tolist()
         dp, ang = _errors(rows, pt, Rt)
@@ -458,8 +550,11 @@ def solve_ik_iterative(
     converged = status == "converged"
     # the frozen dataclass's fields set at once (its __init__ sets them one by one)
     result = object.__new__(IterativeIKResult)
+    q.setflags(write=False)  # q is the solver's own array (readonly() without its asarray)
+    hist = np.array(history)
+    hist.setflags(write=False)
     result.__dict__.update(
-        q=readonly(q),
+        q=q,
         converged=converged,
         status=status,
         iterations=it,
@@ -470,6 +565,6 @@ def solve_ik_iterative(
         method=method,
         jacobian=jacobian,
         time=time.perf_counter() - t_start,
-        history=readonly(np.array(history)),
+        history=hist,
     )
     return result
