@@ -108,6 +108,14 @@ def read_body(t: Table, path: Path, name: str, kind: str) -> Body:
             v, f = load_mesh(file, scale)
         except InputError as exc:
             raise t.fail("file", f"body {name!r}: {exc}") from None
+        far = float(np.abs(v).max())
+        if far > MAX_COORDINATE:  # as every coordinate of the task: a file in mm unscaled?
+            raise t.fail(
+                "file",
+                f"body {name!r}: mesh file {file} has a vertex {far:.6g} m from its origin "
+                f"(scale = {scale:g}), more than {MAX_COORDINATE:g} m (MAX_COORDINATE); "
+                "a file in mm needs scale = 0.001",
+            )
         b = Body(name, kind, T, vertices=v, faces=f, solid=is_closed(v, f))
     t.finish()
     return b

@@ -192,34 +192,66 @@ def load_mesh(path: Path, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         ``(vertices (V, 3) [m], faces (F, 3))``.
 
     Raises:
-        InputError: The file is missing, unreadable, holds no triangles, or more than
-            :data:`~weldopt.planning.cell.solid.MAX_MESH_TRIANGLES` (a binary STL is refused
-            from its header, before it is read).
+        InputError: The file is missing, not a regular file, unreadable, holds no
+            triangles, more than :data:`~weldopt.planning.cell.solid.MAX_MESH_TRIANGLES` (a
+            binary STL, whatever its header's text, is refused from its header, before it is
+            read), or a vertex beyond the merge's grid (:data:`MERGE_RANGE_M`, in the
+            file's units: trimesh would collapse the vertices).
     """
-    if not path.is_file():
-        raise InputError(f"mesh file {path} does not exist")
+    if not path.is_file():  # a directory or a FIFO (never opened: it would block) too
+        what = "is not a regular file" if path.exists() else "does not exist"
+        raise InputError(f"mesh file {path} {what}")
     if path.suffix.lower() not in (".stl", ".obj"):
         raise InputError(f"mesh file {path}: expected an .stl or .obj file")
     from weldopt.planning.cell.solid import check_mesh_triangles
 
-    with path.open("rb") as fh:  # a binary STL says its triangles in its header: before loading
-        head = fh.read(84)
+    try:  # a binary STL says its triangles in its header: before loading
+        with path.open("rb") as fh:
+            head = fh.read(84)
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InputError(f"mesh file {path} is not readable: {exc.strerror or exc}") from None
     n = int.from_bytes(head[80:84], "little") if len(head) == 84 else -1
-    binary = path.suffix.lower() == ".stl" and n >= 0 and 84 + 50 * n == path.stat().st_size
-    if binary and not head.startswith(b"solid"):
+    binary = path.suffix.lower() == ".stl" and n >= 0 and 84 + 50 * n == size
+    if binary:  # a header starting with "solid" too: the size decides, as for trimesh
         check_mesh_triangles(n, f"mesh file {path}")
-    if binary:
         v, f = _binary_stl(path, n)
     else:
         v, f = _trimesh_load(path)
     if v.ndim != 2 or len(v) < 3 or f.ndim != 2 or len(f) < 1 or not np.all(np.isfinite(v)):
-        raise InputError(f"mesh file {path} holds no triangles (not a mesh)")
+        hint = ""
+        if path.suffix.lower() == ".stl" and n >= 0 and not head.startswith(b"solid"):
+            hint = (
+                f"; read as a binary STL its header says {n:,} triangles, "
+                f"{84 + 50 * n:,} bytes, but the file has {size:,} (truncated or padded?)"
+            )
+        raise InputError(f"mesh file {path} holds no triangles (not a mesh){hint}")
     check_mesh_triangles(len(f), f"mesh file {path}")
+    _check_extent(path, v)
     return v * float(scale), f
 
 
+MERGE_RANGE_M = float(2**63) / 10.0**8
+"""Coordinates [file units] the vertex merge can take: on its 1e-8 grid as int64 (beyond,
+trimesh's merge and :func:`~weldopt.planning.cell.solid.merge_vertices` overflow and collapse
+distinct vertices into one)."""
+
+
+def _check_extent(path: Path, vertices: np.ndarray) -> None:
+    """Refuse vertices beyond :data:`MERGE_RANGE_M` (in the file's units): they would collapse."""
+    far = float(np.abs(vertices).max()) if len(vertices) else 0.0
+    if far >= MERGE_RANGE_M:
+        raise InputError(
+            f"mesh file {path} has a vertex coordinate of {far:.6g}, beyond the "
+            f"{MERGE_RANGE_M:.3g} the vertex merge takes (its 1e-8 grid as 64-bit integers)"
+        )
+
+
 def _binary_stl(path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A binary STL of ``n`` triangles as trimesh loads it (``process=True``)."""
+    """A binary STL of ``n`` triangles as trimesh loads it (``process=True``).
+
+    Its coordinates are checked (:func:`_check_extent`) before the merge.
+    """
     from weldopt.planning.cell.solid import merge_vertices
 
     try:
@@ -232,6 +264,7 @@ def _binary_stl(path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
         corners = corners.reshape(-1, 3, 3)[finite].reshape(-1, 3)
     if len(corners) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    _check_extent(path, corners)
     v, inverse = merge_vertices(corners)
     return v, inverse.reshape(-1, 3)
 
