@@ -271,10 +271,14 @@ def _binary_stl(path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _trimesh_load(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """``(vertices, faces)`` of any mesh file trimesh reads (``force="mesh"``)."""
+    import warnings
+
     import trimesh
 
     try:
-        mesh = trimesh.load(str(path), force="mesh")
+        with warnings.catch_warnings():  # numpy's cast warnings from trimesh's vertex merge
+            warnings.simplefilter("ignore", RuntimeWarning)  # (huge coordinates: refused below)
+            mesh = trimesh.load(str(path), force="mesh")
     except Exception as exc:  # trimesh raises many types on garbage
         raise InputError(f"mesh file {path} is not a readable mesh: {exc}") from None
     v = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
