@@ -227,7 +227,8 @@ def load_mesh(path: Path, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
             )
         raise InputError(f"mesh file {path} holds no triangles (not a mesh){hint}")
     check_mesh_triangles(len(f), f"mesh file {path}")
-    _check_extent(path, v)
+    if not binary:  # a binary STL's corners were checked before their merge (_binary_stl)
+        _check_extent(path, v)
     return v * float(scale), f
 
 

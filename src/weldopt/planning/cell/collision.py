@@ -48,7 +48,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -65,7 +65,6 @@ from weldopt.planning.cell.carried import (
 )
 from weldopt.planning.cell.mesh_cull import (
     MeshCull,
-    TreeNeeded,
     add_proxies,
     cull_data,
     placeholder,
@@ -92,6 +91,8 @@ GJK_TOLERANCE = 1e-10
 """coal's GJK tolerance [m] for every pair: distances good to about this (the default, 1e-6 m,
 moves a distance by up to a micrometre, enough to spoil a finite-difference gradient check); no
 slower here (2,000 configurations × 34 pairs: 0.34 s either way)."""
+
+_R = TypeVar("_R")
 
 FLOOR_SLACK_M = 1e-6
 """Beyond :meth:`CollisionModel.min_distance`'s floor [m], a mesh pair is still computed exactly
@@ -169,12 +170,11 @@ class CollisionModel:
     def distances(self, q: np.ndarray) -> np.ndarray:
         """``(K, P)`` signed distances [m] of every checked pair at each configuration ``(K, dof)``."""
         q = self.configurations(q)
-        while True:
-            try:
-                return self._distances(q)
-            except TreeNeeded as need:  # a mesh's tree built, the data made anew: again
-                assert self.cull is not None
-                self.cull.build_near(need)
+        return self._with_trees(lambda: self._distances(q))
+
+    def _with_trees(self, compute: Callable[[], _R]) -> _R:
+        """``compute()``, again after each mesh tree it needs is built (``MeshCull.until_built``)."""
+        return compute() if self.cull is None else self.cull.until_built(compute)
 
     def min_distance(self, x: np.ndarray, floor: float) -> float:
         """The smallest of :meth:`distances` at one configuration ``x`` where it is below ``floor``.
@@ -196,11 +196,7 @@ class CollisionModel:
         if cull is None:
             return float(self._distances(q).min())
         limit = min(float(floor) + FLOOR_SLACK_M, cull.distance)
-        while True:
-            try:
-                return float(self._distances(q, limit, True).min())
-            except TreeNeeded as need:
-                cull.build_near(need)
+        return float(cull.until_built(lambda: self._distances(q, limit, True)).min())
 
     def _distances(
         self, q: np.ndarray, limit: float | None = None, decide: bool = False
@@ -257,12 +253,7 @@ class CollisionModel:
             ``(d, G)``: ``(K, P)`` distances [m] and ``(K, P, dof)`` gradients ``∂d/∂x``.
         """
         q = self.configurations(q)
-        while True:
-            try:
-                return self._distance_gradients(q)
-            except TreeNeeded as need:  # as in distances()
-                assert self.cull is not None
-                self.cull.build_near(need)
+        return self._with_trees(lambda: self._distance_gradients(q))
 
     def _distance_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         import pinocchio as pin

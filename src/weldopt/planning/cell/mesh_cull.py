@@ -31,7 +31,7 @@ never read.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -39,6 +39,8 @@ __all__ = ["MESH_CULL_M", "MeshCull", "TreeNeeded", "add_proxies", "cull_data", 
 
 MESH_CULL_M = 0.1
 """Below this proxy distance [m] a mesh pair's own distance is computed; above, the proxy's."""
+
+_R = TypeVar("_R")
 
 CELL_DIVISIONS = 16
 """The cells of a mesh's finer bound (:meth:`MeshCull.cells_bound`): its box's longest side in so
@@ -163,6 +165,18 @@ class MeshCull:
     def build_near(self, need: TreeNeeded) -> None:
         """Build the trees of the mesh pair that raised ``need``."""
         self.build(list(self._sides[need.pair]))
+
+    def until_built(self, compute: Callable[[], _R]) -> _R:
+        """``compute()``, started again after each :class:`TreeNeeded` it raises.
+
+        Each restart follows the build of the tree that was asked for, so there is at most one
+        per mesh, and the query's results are computed on the trees.
+        """
+        while True:
+            try:
+                return compute()
+            except TreeNeeded as need:
+                self.build_near(need)
 
     def exact_data(self) -> Any:
         """:attr:`full` with every mesh's tree built (every pair computed on the meshes)."""
