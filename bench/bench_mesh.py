@@ -13,7 +13,9 @@ the end-to-end job with the box, and the closed cube refused (its time to refusa
 The issue's goal for the shelf is end to end: ``--shelf-job SUB [SUB ...]`` plans the whole job
 with the shelf a mesh of that many subdivisions (3: 768 triangles, 5: 12,288, 7: 196,608),
 loading its STL included, between two runs with the box (their median the reference), and
-prints the ratio; by default 3 and 5 (7 takes many minutes: its own run). ``--far [N]``: only
+prints the ratio; by default 5 and 7 (a closed convex mesh gets its hull, so these take seconds;
+the shelf with a dent, not convex, is measured per sample only: its tree makes its job take
+many minutes). ``--far [N]``: only
 the far part (its per-sample figures and its job end to end, N times alternated with the box
 job; medians), the costs apart: reading the STL, the closed test, the model, the tree (built
 here on purpose after the per-sample figures: the job builds it only when a part comes near).
@@ -169,6 +171,12 @@ def main() -> None:
             _measure(
                 robot, task, shelf, box_model, q[::30], m, folder, f"shelf, {sub} subdivisions"
             )
+            if sub >= 5:  # the same shelf not convex (a 1 mm dent in its top): its tree
+                v = np.array(m.vertices)
+                v[np.argmin(np.linalg.norm(v - [0.0, 0.0, SHELF[1][2] / 2.0], axis=1)), 2] -= 1e-3
+                dented = trimesh.Trimesh(v, m.faces, process=False)
+                label = f"shelf, {sub} subdivisions, a 1 mm dent"
+                _measure(robot, task, shelf, box_model, q[::300], dented, folder, label)
         part = trimesh.creation.icosphere(subdivisions=8, radius=0.3)
         part.apply_translation([-1.2, 0.0, 0.3])  # behind the robot, 1 m from every path
         _measure(robot, task, shelf, box_model, q[::300], part, folder, "a part 1 m away", True)
@@ -202,7 +210,7 @@ def main() -> None:
         except WeldoptError as exc:
             verdict = f"refused: {str(exc)[:110]}..."
         print(f"a closed 3 m cube around the cell: {verdict} ({time.perf_counter() - t0:.2f} s)")
-    shelf_jobs([3, 5])
+    shelf_jobs([5, 7])
 
 
 def _measure(robot, task, shelf, box_model, q, mesh, folder, label, keep_shelf=False):  # type: ignore[no-untyped-def]
@@ -231,6 +239,7 @@ def _measure(robot, task, shelf, box_model, q, mesh, folder, label, keep_shelf=F
     t0 = time.perf_counter()
     model.geom_data  # noqa: B018  (every mesh's tree: built lazily since issue 27's far goal)
     t_tree = time.perf_counter() - t0
+    exact = "hull" if model.mesh_hulls else "tree"  # a closed convex mesh gets its hull
     t_mesh, t_box = [], []
     for _ in range(3 if len(f) < 100_000 else 1):  # medians of 3, alternated, below 100k
         t0 = time.perf_counter()
@@ -242,7 +251,7 @@ def _measure(robot, task, shelf, box_model, q, mesh, folder, label, keep_shelf=F
     a, b = statistics.median(t_mesh), statistics.median(t_box)
     print(
         f"{label}: {len(f):,} triangles ({'solid' if solid else 'surface'}); load {t_load:.2f} s, "
-        f"closed? {t_closed:.2f} s, model {t_build:.2f} s, tree {t_tree:.2f} s; distances "
+        f"closed? {t_closed:.2f} s, model {t_build:.2f} s, {exact} {t_tree:.2f} s; distances "
         f"{a / len(q) * 1e6:.0f} us/sample = {a / b:.1f}x the box's ({b / len(q) * 1e6:.0f} us)"
     )
 

@@ -27,10 +27,16 @@ def robot():  # type: ignore[no-untyped-def]
 
 
 def _ball(centre: list[float], radius: float = 0.15, subdivisions: int = 3) -> Body:
+    """A closed ball with a dent on its far side (+x): not convex, so it gets a tree.
+
+    (A convex closed mesh gets its hull instead: ``tests/test_mesh_convex.py``.)
+    """
     m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    v = np.array(m.vertices)
+    v[np.argmax(v[:, 0])] *= 0.8  # the dent
     T = np.eye(4)
     T[:3, 3] = centre
-    return Body("ball", "mesh", T, vertices=np.asarray(m.vertices), faces=np.asarray(m.faces))
+    return Body("ball", "mesh", T, vertices=v, faces=np.asarray(m.faces))
 
 
 def _coal_distances(model, body: Body, q: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]

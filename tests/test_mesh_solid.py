@@ -7,6 +7,7 @@ ceilings' figures.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -61,14 +62,24 @@ def test_a_robot_inside_a_closed_mesh_collides_inside_an_open_one_it_does_not(ro
     # reaches 1.42 m, the pedestal 0.42 m down), none touches its faces 1.5 m away
     home = np.asarray(robot.home, dtype=float)[None, :]
     v, f = _box(3.0, subdivisions=1)
-    closed = Body("cube", "mesh", np.eye(4), vertices=v, faces=f)
+    dented = v.copy()
+    dented[np.argmin(np.linalg.norm(v - [0.0, 0.0, -1.5], axis=1)), 2] += 0.01  # not convex
+    closed = Body("cube", "mesh", np.eye(4), vertices=dented, faces=f)
     m = build_collision_model(robot, Cell(bodies=(closed,)))
     assert m.mesh_bodies == (("cube", "solid", len(f)),)
     body = m.pairs[:, 1] >= 0  # the parts against the cube (not the torch against the arm)
     d = m.distances(home)[:, body]
+    assert m.mesh_trees == ("cube",) and m.mesh_hulls == ()
     assert body.sum() == len(m.part_names) and np.all(d < 0.0)  # minus the distance to the faces
-    with pytest.raises(CollisionFound, match=r"collision .*inside 'cube' \(a closed mesh"):
+    with pytest.raises(CollisionFound, match=r"collision .*inside 'cube' \(a closed mesh.*surface"):
         check_motion(m, home)
+    # the convex cube gets its hull: coal's penetration depth, at least the distance to a face
+    convex = Body("cube", "mesh", np.eye(4), vertices=v, faces=f)
+    mh = build_collision_model(robot, Cell(bodies=(convex,)))
+    dh = mh.distances(home)[:, body]
+    assert mh.mesh_hulls == ("cube",) and np.all(-dh >= -d - 1e-9)
+    with pytest.raises(CollisionFound, match=r"collision .*inside 'cube' \(a closed mesh.*deep"):
+        check_motion(mh, home)
     vo, fo = _box(3.0, subdivisions=1, open_top=True)
     open_box = Body("cube", "mesh", np.eye(4), vertices=vo, faces=fo)
     mo = build_collision_model(robot, Cell(bodies=(open_box,)))
@@ -105,9 +116,11 @@ def test_a_mesh_pair_is_exact_near_its_box_and_a_lower_bound_beyond(robot) -> No
     from weldopt.planning.cell.mesh_cull import MESH_CULL_M
 
     m = trimesh.creation.icosphere(subdivisions=3, radius=0.15)
+    v = np.array(m.vertices)
+    v[np.argmax(v[:, 0])] *= 0.8  # a dent on the far side: not convex, so it gets a tree
     T = np.eye(4)
     T[:3, 3] = [0.75, 0.0, 0.45]  # in front of the arm, among its poses below
-    ball = Body("ball", "mesh", T, vertices=np.asarray(m.vertices), faces=np.asarray(m.faces))
+    ball = Body("ball", "mesh", T, vertices=v, faces=np.asarray(m.faces))
     model = build_collision_model(robot, Cell(bodies=(ball,)))
     rng = np.random.default_rng(5)
     q = np.asarray(robot.home, dtype=float) + rng.normal(0.0, 0.35, (60, 6))
@@ -128,6 +141,22 @@ def test_a_mesh_pair_is_exact_near_its_box_and_a_lower_bound_beyond(robot) -> No
     assert np.allclose(dg, d, atol=1e-12)
     culled = ~np.isclose(d, exact, atol=1e-9)
     assert culled.any() and np.all(G[culled] == 0.0)
+    assert model.mesh_hulls == ()
+    # the ball without its dent is convex: its hull, then every pair exact (no proxy needed)
+    convex = Body("ball", "mesh", T, vertices=np.asarray(m.vertices), faces=np.asarray(m.faces))
+    mh = build_collision_model(robot, Cell(bodies=(convex,)))
+    dh, Gh = mh.distance_gradients(q)
+    assert mh.mesh_hulls == ("ball",) and np.allclose(mh.distances(q), dh, atol=1e-12)
+    surface = build_collision_model(robot, Cell(bodies=(dataclasses.replace(convex, solid=False),)))
+    tree = np.empty_like(d)  # coal on the ball's own tree, every pair
+    for k in range(len(q)):
+        gd = surface.geom_data
+        pin.computeDistances(surface.pin_model, surface.data, surface.geom_model, gd, q[k])
+        tree[k] = [r.min_distance for r in list(gd.distanceResults)[:P]]
+    apart = tree > 0.0
+    assert (apart & (tree >= MESH_CULL_M)).any()  # far pairs among them
+    assert np.allclose(dh[apart], tree[apart], atol=1e-8) and np.all(dh <= tree + 1e-9)
+    assert (np.linalg.norm(Gh[culled & apart], axis=-1) > 0.0).any()  # far pairs linearised too
 
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"

@@ -128,7 +128,8 @@ class CollisionModel:
             arm's columns).
         dof: The configuration's columns: 6, or ``6 + n`` with a positioner.
         positioner: The cell's positioner, or ``None``.
-        solids: The closed meshes' pairs with robot parts (a part inside: minus its distance).
+        solids: The closed meshes' pairs with robot parts (a part inside: minus its distance
+            to the surface; for a convex mesh given its hull, minus its penetration depth).
         mesh_bodies: ``(name, "solid" | "surface", triangles)`` of each mesh body.
         cull: The mesh pairs' box proxies (:mod:`~weldopt.planning.cell.mesh_cull`), or ``None``.
     """
@@ -158,10 +159,17 @@ class CollisionModel:
 
     @property
     def mesh_trees(self) -> tuple[str, ...]:
-        """The mesh bodies whose tree has been built so far (in that order; built when first needed)."""
+        """The mesh bodies whose exact geometry (a tree, or a hull) is built so far, in that order."""
         if self.cull is None:
             return ()
         return tuple(n.removeprefix("body:") for n in self.cull.trees_built)
+
+    @property
+    def mesh_hulls(self) -> tuple[str, ...]:
+        """Those of :attr:`mesh_trees` given their convex hull instead (closed convex meshes)."""
+        if self.cull is None:
+            return ()
+        return tuple(n.removeprefix("body:") for n in self.cull.hulls)
 
     def configurations(self, x: np.ndarray, what: str = "the collision check") -> np.ndarray:
         """``x`` as ``(K, dof)``; an :class:`InputError` naming ``what`` when its columns do not fit."""
@@ -207,14 +215,16 @@ class CollisionModel:
         model, data, gm, gd = self.pin_model, self.data, self.geom_model, self._geom_data
         P = len(self.pairs)
         out = np.empty((len(q), P))
-        cull = self.cull
-        if cull is not None:  # a mesh pair's own distance only near its bounding box
+        cull, solids = self.cull, self.solids
+        if cull is not None and cull.settled:  # every mesh its hull: each pair as a primitive's
+            gd, cull, solids = cull.full, None, ()
+        elif cull is not None:  # a mesh pair's own distance only near its bounding box
             gd = cull.data
         # the results' Python proxies made once: they read the live results of every call
         # (iterating gd.distanceResults anew costs more per sample than coal's distances)
         results = list(gd.distanceResults)[:P]
         mesh_pairs = [] if cull is None else cull.pairs.tolist()
-        insides = Insides(self.solids, mesh_pairs)  # parts inside closed meshes
+        insides = Insides(solids, mesh_pairs)  # parts inside closed meshes
         update: Callable[[], list[float]] = list
         if cull is None:
             limit = np.inf
@@ -271,6 +281,8 @@ class CollisionModel:
         origin = np.zeros((nj, 3))
         w1, w2, normal = np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3))
         cull = self.cull  # culled mesh pairs: their box's distance, a zero gradient
+        if cull is not None and cull.settled:  # every mesh its hull: every pair exact
+            gd, cull = cull.full, None
         gd = gd if cull is None else cull.data
         results = list(gd.distanceResults)[:P]  # live proxies, as in distances()
         mesh_pairs, limit = ([], 0.0) if cull is None else (cull.pairs.tolist(), cull.distance)
@@ -567,7 +579,8 @@ def check_motion(
         kind = "collision" if d[k, p] <= 0.0 else "collision margin violated"
         gap = f"{d[k, p] * 1e3:.2f} mm from {body!r}"
         if d[k, p] < 0.0 and any(p in sp.pairs for sp in model.solids):
-            gap = f"inside {body!r} (a closed mesh, a solid), {-d[k, p] * 1e3:.2f} mm from its surface"
+            depth = "deep" if body in model.mesh_hulls else "from its surface"
+            gap = f"inside {body!r} (a closed mesh, a solid), {-d[k, p] * 1e3:.2f} mm {depth}"
         raise CollisionFound(
             f"{kind} in {what} at {where(int(k))}: {model.pair_subject(int(p))} is "
             f"{gap} (the margin is {model.margin * 1e3:.3g} mm)",

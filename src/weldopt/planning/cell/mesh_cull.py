@@ -25,7 +25,9 @@ geometry object and both geometry data are made anew from the model (Pinocchio's
 functors are made with the data; every result proxy is then fetched again), and the query that
 asked is computed again from its start (:class:`TreeNeeded`). Where a mesh pair is computed,
 it is computed on the tree, so every figure is the eager tree's; a placeholder's result is
-never read.
+never read. A closed mesh shown to be its own convex hull gets that hull instead of a tree
+(:mod:`~weldopt.planning.cell.convex`: GJK in microseconds however dense the mesh, its
+distances at most 1 µm below the surface's).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
+
+from weldopt.planning.cell.convex import convex_hull, convex_shape
 
 __all__ = ["MESH_CULL_M", "MeshCull", "TreeNeeded", "add_proxies", "cull_data", "mesh_tree"]
 
@@ -94,7 +98,9 @@ class MeshCull:
         gm: The geometry model.
         data: Pinocchio ``GeometryData`` with the mesh pairs inactive (the proxies active).
         full: ``GeometryData`` with the model's pairs active (the proxies inactive).
-        trees_built: The names of the geometry objects whose tree has been built, in order.
+        trees_built: The names of the geometry objects whose exact geometry has been built, in
+            order: a tree, or for a closed mesh that is its own convex hull, that hull.
+        hulls: Those of them given their convex hull (:mod:`~weldopt.planning.cell.convex`).
     """
 
     def __init__(
@@ -114,7 +120,10 @@ class MeshCull:
         self.n_pairs = n_pairs
         self.gjk_tolerance = gjk_tolerance
         self.trees_built: list[str] = []
+        self.hulls: list[str] = []  # of those, the closed convex meshes: their hull, no tree
         self._pending = dict(pending)  # geometry object -> (vertices, faces): no tree yet
+        self._meshes = frozenset(pending)  # every mesh's geometry object
+        self._hull_objects: set[int] = set()
         self.solids = dict(solids or {})  # geometry object -> its MeshSolid (a closed mesh)
         self._cell_boxes: dict[int, tuple[np.ndarray, np.ndarray, list[tuple[Any, Any]]]] = {}
         self._sides = [
@@ -147,9 +156,22 @@ class MeshCull:
         for g in todo:
             vertices, faces = self._pending.pop(g)
             obj = self.gm.geometryObjects[g]
-            obj.geometry = mesh_tree(vertices, faces)
+            hull = convex_hull(vertices, faces) if g in self.solids else None
+            obj.geometry = mesh_tree(vertices, faces) if hull is None else convex_shape(*hull)
             self.trees_built.append(str(obj.name))
+            if hull is not None:
+                self.hulls.append(str(obj.name))
+                self._hull_objects.add(g)
         self._renew()
+
+    @property
+    def settled(self) -> bool:
+        """Whether every mesh has its hull: each pair then costs what a primitive's does.
+
+        Then a model's queries compute every pair exactly on :attr:`full` (no proxy, no
+        containment test: a part overlapping a hull gets coal's penetration depth).
+        """
+        return bool(self._meshes) and self._hull_objects == self._meshes
 
     def build_for(self, pairs: list[int]) -> None:
         """Build the trees the model's ``pairs`` (indices) need."""

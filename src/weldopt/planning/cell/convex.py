@@ -1,0 +1,162 @@
+"""A closed mesh that bounds its own convex hull is that hull: one convex shape, not a tree.
+
+coal's distance between a robot part and a mesh's tree (``BVHModelOBBRSS``) costs time in
+proportion to the triangles near the part: a dense fixture next to the path costs a
+millisecond a pair (0.9-7 ms for a capsule against a 196,608-triangle box, nearer to farther),
+where GJK on a convex shape's support function costs microseconds (2-5 µs for the same box's
+hull, 21-29 µs for a 40,962-vertex sphere, coal walking the hull's vertex neighbours). Many
+real parts are convex (blocks, plates, pins, clamp pads), and exported finely tessellated.
+
+So when a closed mesh's exact geometry is first needed
+(:class:`~weldopt.planning.cell.mesh_cull.MeshCull`), :func:`convex_hull` tries to show that
+the solid it closes *is* its convex hull ``H`` (qhull's, through scipy), to :data:`CONVEX_TOL_M`:
+
+1. every edge is convex: the third corner of each of its two triangles lies on or under the
+   other's plane (the faces oriented by the sign of the mesh's volume), a pass in numpy that
+   refuses most non-convex meshes before qhull runs;
+2. every triangle lies in the plane of some facet of ``H`` (its corners within the tolerance
+   of it): the surface ``S`` lies on the boundary ``∂H``;
+3. ``|volume(S)| = volume(H)``, to what lying within the tolerance of ``∂H`` allows (twice
+   the tolerance times ``H``'s area): ``S`` covers ``∂H`` once (a closed surface lying on
+   ``∂H`` encloses ``degree × volume(H)``; degree 1 leaves no facet uncovered), so the points
+   the ray parity test finds inside are exactly ``H``'s.
+
+Where all three hold, the mesh body's geometry object gets ``H`` as a ``coal.Convex``. ``H``
+holds every vertex, hence the whole solid, so its distance to a part outside is a lower bound
+of the surface's, and by 2 at most :data:`CONVEX_TOL_M` below it: the collision proof's
+``d - δ >= margin`` is kept. A part overlapping ``H`` gets coal's (EPA) penetration, negative,
+as a part inside a solid must. Anything else (a degenerate triangle, flat or non-finite
+vertices, a failing test) keeps the tree: the test decides only which exact method computes
+the distance, never whether a collision is found. Hand-written: neither coal nor trimesh says
+whether a mesh equals its hull (trimesh's ``is_convex`` checks the edges only, step 1).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CONVEX_TOL_M", "convex_hull", "convex_shape"]
+
+CONVEX_TOL_M = 1e-6
+"""How far [m] a triangle may lie from the hull's facet plane (float32 STL coordinates are
+rounded by about 1e-7 m at 2 m): the hull's distances are at most this below the mesh's."""
+
+
+def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The convex hull of a closed mesh when the solid it closes is that hull, else ``None``.
+
+    Args:
+        vertices: ``(V, 3)`` [m], in the body frame.
+        faces: ``(F, 3)`` vertex indices of a closed mesh (every edge in two triangles).
+
+    Returns:
+        ``(points (H, 3) [m], triangles (T, 3))``: the hull's vertices (some of the mesh's)
+        and its triangles, oriented outward; ``None`` where any test of the module fails.
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) < 4:
+        return None
+    if not np.isfinite(v).all() or f.dtype.kind not in "iu":
+        return None
+    f = f.astype(np.int64, copy=False)
+    if int(f.min()) < 0 or int(f.max()) >= len(v):
+        return None
+    tri = v[f]  # (F, 3, 3)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # (F, 3), |n| = 2 area
+    twice_area = np.linalg.norm(normal, axis=1)
+    edge = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    if np.any(twice_area <= CONVEX_TOL_M * np.maximum(edge, CONVEX_TOL_M)):  # a sliver
+        return None
+    unit = normal / twice_area[:, None]
+    volume = float(np.einsum("ij,ij->", tri[:, 0], normal)) / 6.0
+    if volume == 0.0:
+        return None
+    sign = 1.0 if volume > 0.0 else -1.0  # the faces' orientation: outward or inward
+    if not _edges_convex(v, f, sign * unit):
+        return None
+    try:
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(v)
+        except (QhullError, ValueError):  # flat or too few points
+            return None
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        return None
+    if not _on_facets(tri, sign * unit, hull.equations):
+        return None
+    if abs(abs(volume) - float(hull.volume)) > 2.0 * CONVEX_TOL_M * float(hull.area):
+        return None
+    points = v[hull.vertices]
+    index = np.full(len(v), -1, dtype=np.int64)
+    index[hull.vertices] = np.arange(len(hull.vertices))
+    triangles = index[hull.simplices]
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0.0
+    triangles[inward] = triangles[inward][:, [0, 2, 1]]
+    return points, triangles
+
+
+def _edges_convex(v: np.ndarray, f: np.ndarray, outward: np.ndarray) -> bool:
+    """Whether at every edge each triangle's third corner is on or under the other's plane.
+
+    Args:
+        v: ``(V, 3)`` vertices.
+        f: ``(F, 3)`` faces, every edge (by vertex index) in exactly two of them.
+        outward: ``(F, 3)`` their unit normals, outward.
+    """
+    F = len(f)
+    a = f.ravel()
+    b = f[:, [1, 2, 0]].ravel()
+    third = f[:, [2, 0, 1]].ravel()  # the corner off each edge (0, 1), (1, 2), (2, 0)
+    face = np.repeat(np.arange(F), 3)
+    key = np.minimum(a, b) * len(v) + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    if len(k) % 2 or not (np.all(k[0::2] == k[1::2]) and np.all(k[1:-1:2] != k[2::2])):
+        return False  # edges not in pairs by index (closed only after the vertex merge)
+    one, two = order[0::2], order[1::2]
+    fa, fb = face[one], face[two]
+    lift_b = np.einsum("ij,ij->i", outward[fa], v[third[two]] - v[a[one]])
+    lift_a = np.einsum("ij,ij->i", outward[fb], v[third[one]] - v[a[two]])
+    return bool(max(lift_a.max(), lift_b.max()) <= CONVEX_TOL_M)
+
+
+def _on_facets(tri: np.ndarray, outward: np.ndarray, equations: np.ndarray) -> bool:
+    """Whether every triangle's corners lie within the tolerance of one hull facet's plane.
+
+    Args:
+        tri: ``(F, 3, 3)`` the triangles' corners.
+        outward: ``(F, 3)`` their outward unit normals (to pick the candidate facets).
+        equations: ``(T, 4)`` the hull's facets, ``n · x + offset = 0``, ``n`` outward unit.
+    """
+    from scipy.spatial import cKDTree
+
+    k = min(4, len(equations))
+    _, near = cKDTree(equations[:, :3]).query(outward, k=k)
+    near = np.asarray(near).reshape(len(tri), k)
+    ok = np.zeros(len(tri), dtype=bool)
+    for column in range(k):
+        eq = equations[near[:, column]]  # (F, 4)
+        off = np.einsum("fj,fcj->fc", eq[:, :3], tri) + eq[:, 3:4]  # (F, 3) corner heights
+        ok |= np.abs(off).max(axis=1) <= CONVEX_TOL_M
+    return bool(ok.all())
+
+
+def convex_shape(points: np.ndarray, triangles: np.ndarray) -> Any:
+    """The hull ``(points (H, 3), triangles (T, 3))`` as a ``coal.Convex`` (with vertex neighbours).
+
+    Made through a ``BVHModelOBBRSS`` holding the hull (its tree never built) and its
+    ``buildConvexRepresentation``: a copy, kept alive by the returned shape.
+    """
+    import coal
+
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(triangles), len(points))
+    model.addVertices(np.asarray(points, dtype=float))
+    model.addTriangles(np.asarray(triangles, dtype=np.int64))
+    model.buildConvexRepresentation(False)
+    return model.convex
