@@ -13,9 +13,9 @@ the end-to-end job with the box, and the closed cube refused (its time to refusa
 The issue's goal for the shelf is end to end: ``--shelf-job SUB [SUB ...]`` plans the whole job
 with the shelf a mesh of that many subdivisions (3: 768 triangles, 5: 12,288, 7: 196,608),
 loading its STL included, between two runs with the box (their median the reference), and
-prints the ratio; by default 5 and 7 (a closed convex mesh gets its hull, so these take seconds;
-the shelf with a dent, not convex, is measured per sample only: its tree makes its job take
-many minutes). ``--far [N]``: only
+prints the ratio; by default 5 and 7 (a closed convex mesh gets its hull, so these take seconds);
+with ``--dent`` the shelf has a 1 mm dent in its top (not convex: its tree, each robot capsule
+through its segment). ``--far [N]``: only
 the far part (its per-sample figures and its job end to end, N times alternated with the box
 job; medians), the costs apart: reading the STL, the closed test, the model, the tree (built
 here on purpose after the per-sample figures: the job builds it only when a part comes near).
@@ -58,11 +58,21 @@ def _cell_with(task, body: Body):  # type: ignore[no-untyped-def]
     return dataclasses.replace(cell, bodies=bodies)
 
 
-def shelf_job(task, sub: int, folder: Path) -> tuple[float, int]:  # type: ignore[no-untyped-def]
-    """``(end-to-end s, triangles)``: the job with its shelf a mesh of ``sub`` subdivisions."""
+def _shelf_mesh(sub: int, dent: bool = False) -> trimesh.Trimesh:
+    """The shelf as a box mesh of ``sub`` subdivisions; ``dent``: a 1 mm dent in its top."""
     m = trimesh.creation.box(extents=SHELF[1])
     for _ in range(sub):
         m = m.subdivide()
+    if dent:  # not convex: the mesh keeps its tree
+        v = np.array(m.vertices)
+        v[np.argmin(np.linalg.norm(v - [0.0, 0.0, SHELF[1][2] / 2.0], axis=1)), 2] -= 1e-3
+        m = trimesh.Trimesh(v, m.faces, process=False)
+    return m
+
+
+def shelf_job(task, sub: int, folder: Path, dent: bool = False) -> tuple[float, int]:  # type: ignore[no-untyped-def]
+    """``(end-to-end s, triangles)``: the job with its shelf a mesh of ``sub`` subdivisions."""
+    m = _shelf_mesh(sub, dent)
     path = _stl(m, folder, f"shelf{sub}")
     from weldopt.planning.cell.solid import is_closed
 
@@ -75,21 +85,22 @@ def shelf_job(task, sub: int, folder: Path) -> tuple[float, int]:  # type: ignor
     return time.perf_counter() - t0, len(f)
 
 
-def shelf_jobs(subs: list[int]) -> None:
-    """The end-to-end shelf jobs, each between two box runs."""
+def shelf_jobs(subs: list[int], dent: bool = False) -> None:
+    """The end-to-end shelf jobs, each between two box runs (``dent``: the shelf not convex)."""
     task = load_task(EXAMPLE)
     with tempfile.TemporaryDirectory() as tmp:
         for sub in subs:
             t0 = time.perf_counter()
             plan_task(task)
             before = time.perf_counter() - t0
-            t_mesh, n = shelf_job(task, sub, Path(tmp))
+            t_mesh, n = shelf_job(task, sub, Path(tmp), dent)
             t0 = time.perf_counter()
             plan_task(task)
             after = time.perf_counter() - t0
             ref = statistics.median([before, after])
             print(
-                f"job_shelf end to end with the shelf a mesh of {n:,} triangles: {t_mesh:.1f} s "
+                f"job_shelf end to end with the shelf a {'dented ' if dent else ''}mesh of {n:,} "
+                f"triangles: {t_mesh:.1f} s "
                 f"against {ref:.2f} s with the box (runs {before:.2f}, {after:.2f} s): "
                 f"{t_mesh / ref:.1f}x (goal <= 1.5x at ~200k)"
             )
@@ -149,7 +160,8 @@ def main() -> None:
         far_part(int(rest[0]) if rest else 3)
         return
     if "--shelf-job" in sys.argv:
-        shelf_jobs([int(a) for a in sys.argv[sys.argv.index("--shelf-job") + 1 :]])
+        rest = sys.argv[sys.argv.index("--shelf-job") + 1 :]
+        shelf_jobs([int(a) for a in rest if a != "--dent"], dent="--dent" in rest)
         return
     task = load_task(EXAMPLE)
     assert task.job is not None
@@ -165,18 +177,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for sub in (0, 3, 5, 7):
-            m = trimesh.creation.box(extents=SHELF[1])
-            for _ in range(sub):
-                m = m.subdivide()
+            m = _shelf_mesh(sub)
             _measure(
                 robot, task, shelf, box_model, q[::30], m, folder, f"shelf, {sub} subdivisions"
             )
             if sub >= 5:  # the same shelf not convex (a 1 mm dent in its top): its tree
-                v = np.array(m.vertices)
-                v[np.argmin(np.linalg.norm(v - [0.0, 0.0, SHELF[1][2] / 2.0], axis=1)), 2] -= 1e-3
-                dented = trimesh.Trimesh(v, m.faces, process=False)
                 label = f"shelf, {sub} subdivisions, a 1 mm dent"
-                _measure(robot, task, shelf, box_model, q[::300], dented, folder, label)
+                _measure(
+                    robot, task, shelf, box_model, q[::30], _shelf_mesh(sub, True), folder, label
+                )
         part = trimesh.creation.icosphere(subdivisions=8, radius=0.3)
         part.apply_translation([-1.2, 0.0, 0.3])  # behind the robot, 1 m from every path
         _measure(robot, task, shelf, box_model, q[::300], part, folder, "a part 1 m away", True)

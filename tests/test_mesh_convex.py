@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from _shelf import SHELF, assert_same_plans, near_shelf, shelf_jobs
 from scipy.spatial import ConvexHull
 
 from weldopt import load_robot
@@ -20,8 +21,6 @@ from weldopt.planning.cell import convex
 from weldopt.planning.cell.bodies import Body, Cell
 from weldopt.planning.cell.collision import build_collision_model
 from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull
-
-SHELF = (0.7, 0.0, 0.15), (0.2, 0.6, 0.03)  # examples/job_shelf.toml's: centre, size [m]
 
 
 def _box(sub: int, size: tuple[float, float, float] = SHELF[1]) -> trimesh.Trimesh:
@@ -62,6 +61,9 @@ def test_a_subdivided_box_s_hull_is_its_eight_corners() -> None:
     half = np.array(SHELF[1]) / 2.0
     assert len(points) == 8 and len(triangles) == 12
     assert np.allclose(np.abs(points), half)
+    shape = convex.convex_shape(points, triangles)  # coal's, with its bounding box
+    assert shape.num_points == 8 and shape.num_polygons == 12
+    assert np.allclose(shape.aabb_local.min_, -half) and np.allclose(shape.aabb_local.max_, half)
     # float32 coordinates (a binary STL) off the origin: still its box, within the tolerance
     m = _box(5)
     v = (np.asarray(m.vertices) + SHELF[0]).astype(np.float32).astype(float)
@@ -124,26 +126,8 @@ def _shelf(kind: str, **extra) -> Body:  # type: ignore[no-untyped-def]
     )
 
 
-def _near_shelf(robot, n: int) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """``(n, 6)`` configurations with the torch near the shelf (the closed form, perturbed)."""
-    rng = np.random.default_rng(3)
-    out = []
-    while len(out) < n:
-        T = np.eye(4)
-        T[:3, :3] = trimesh.transformations.rotation_matrix(np.pi, [0, 1, 0])[:3, :3]
-        T[:3, 3] = [
-            0.7 + rng.uniform(-0.1, 0.1),
-            rng.uniform(-0.3, 0.3),
-            0.2 + rng.uniform(0, 0.15),
-        ]
-        sol = robot.ik(T, frame="tcp")
-        for q in sol.q[sol.within_limits]:
-            out.append(q + rng.normal(0.0, 0.05, 6))
-    return np.array(out[:n])
-
-
 def test_the_hull_gives_the_box_s_distances(robot) -> None:  # type: ignore[no-untyped-def]
-    q = _near_shelf(robot, 60)
+    q = near_shelf(robot, 60)
     box = build_collision_model(robot, Cell(bodies=(_shelf("box"),)))
     mesh = build_collision_model(robot, Cell(bodies=(_shelf("mesh"),)))
     d_box, d_mesh = box.distances(q), mesh.distances(q)
@@ -171,7 +155,7 @@ def test_the_hull_gives_the_box_s_distances(robot) -> None:  # type: ignore[no-u
 
 
 def test_the_hull_is_a_lower_bound_of_the_tree_and_a_surface_keeps_its_tree(robot) -> None:  # type: ignore[no-untyped-def]
-    q = _near_shelf(robot, 30)
+    q = near_shelf(robot, 30)
     mesh = build_collision_model(robot, Cell(bodies=(_shelf("mesh"),)))
     surface = build_collision_model(robot, Cell(bodies=(_shelf("mesh", solid=False),)))
     d, d_tree = mesh.distances(q), surface.distances(q)  # the surface: coal on the tree
@@ -186,25 +170,9 @@ def test_a_job_with_the_shelf_a_convex_mesh_plans_as_with_the_box(tmp_path: Path
     from weldopt.runs.plan import plan_task
     from weldopt.taskfile import load_task
 
-    _box(4).export(tmp_path / "shelf.stl")  # 3,072 triangles
-    example = Path(__file__).resolve().parents[1] / "examples" / "job_shelf.toml"
-    text = example.read_text()
-    box_text = text.replace('order = "shortest"', 'order = "given"')
-    mesh_text = box_text.replace(
-        'type = "box"\ncenter = [0.7, 0.0, 0.15]',
-        'type = "mesh"\nfile = "shelf.stl"\ncenter = [0.7, 0.0, 0.15]',
-    )
-    mesh_text = mesh_text.replace("size = [0.2, 0.6, 0.03]\n", "", 1)
-    assert mesh_text != box_text
-    (tmp_path / "box.toml").write_text(box_text)
-    (tmp_path / "mesh.toml").write_text(mesh_text)
-    plan_box = plan_task(load_task(tmp_path / "box.toml"))
-    plan_mesh = plan_task(load_task(tmp_path / "mesh.toml"))
+    box, mesh = shelf_jobs(tmp_path, _box(4))  # 3,072 triangles
+    plan_box, plan_mesh = plan_task(load_task(box)), plan_task(load_task(mesh))
     assert plan_mesh.report["collision"]["mesh_bodies"] == [
         {"name": "shelf", "kind": "solid", "triangles": 3072}
     ]
-    a, b = plan_box.trajectory, plan_mesh.trajectory
-    assert a.q.shape == b.q.shape and np.allclose(a.q, b.q, atol=1e-6)
-    ca, cb = plan_box.report["collision"], plan_mesh.report["collision"]
-    assert np.isclose(ca["min_distance_m"], cb["min_distance_m"], atol=1e-8)
-    assert ca["closest"] == cb["closest"]
+    assert_same_plans(plan_box, plan_mesh, 1e-6, 1e-8)

@@ -85,9 +85,11 @@ def test_the_lazy_tree_gives_coal_distances_where_a_part_comes_near(robot) -> No
     ref = _coal_distances(model, ball, q)
     mine = d[:, body]
     near = ref < MESH_CULL_M
+    apart = ref > 0.0  # an overlap's depth is the capsule core's (test_mesh_swept.py)
     assert 0 < near.sum() < near.size
-    assert np.allclose(mine[near], ref[near], atol=1e-9)  # coal on the mesh's own tree
-    assert np.all(mine <= ref + 1e-9)  # a lower bound elsewhere
+    assert np.allclose(mine[near & apart], ref[near & apart], atol=1e-9)  # coal on the tree
+    assert np.array_equal(mine[near] < 0.0, ref[near] < 0.0)  # the same overlaps
+    assert np.all(mine[apart] <= ref[apart] + 1e-9)  # a lower bound elsewhere
     # a model whose tree was built before anything: the same figures, bit for bit (each
     # asked once: coal's GJK starts from its last answer, so a repeated query may differ in
     # the 11th digit, with or without meshes)

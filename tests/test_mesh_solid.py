@@ -133,13 +133,17 @@ def test_a_mesh_pair_is_exact_near_its_box_and_a_lower_bound_beyond(robot) -> No
         pin.computeDistances(model.pin_model, model.data, model.geom_model, model.geom_data, q[k])
         exact[k] = [r.min_distance for r in list(model.geom_data.distanceResults)[:P]]
     near = exact < MESH_CULL_M
+    apart = exact > 0.0  # an overlap's depth is the capsule core's (test_mesh_swept.py)
     assert 0 < near.sum() < near.size  # both kinds sampled
-    assert np.allclose(d[near], exact[near], atol=1e-9)
-    assert np.all(d <= exact + 1e-9)  # never more than the distance
-    assert np.all((d >= MESH_CULL_M) | np.isclose(d, exact, atol=1e-9))  # a bound only beyond
+    assert np.allclose(d[near & apart], exact[near & apart], atol=1e-9)
+    assert np.array_equal(d[near] < 0.0, exact[near] < 0.0)  # the same overlaps
+    assert np.all(d[apart] <= exact[apart] + 1e-9)  # never more than the distance
+    assert np.all(
+        (d >= MESH_CULL_M) | np.isclose(d, exact, atol=1e-9) | ~apart
+    )  # a bound only beyond
     dg, G = model.distance_gradients(q)  # the same distances; no gradient where culled
     assert np.allclose(dg, d, atol=1e-12)
-    culled = ~np.isclose(d, exact, atol=1e-9)
+    culled = ~np.isclose(d, exact, atol=1e-9) & apart
     assert culled.any() and np.all(G[culled] == 0.0)
     assert model.mesh_hulls == ()
     # the ball without its dent is convex: its hull, then every pair exact (no proxy needed)

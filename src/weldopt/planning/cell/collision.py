@@ -63,14 +63,17 @@ from weldopt.planning.cell.carried import (
     stacked_configuration,
     stacked_limits,
 )
+from weldopt.planning.cell.gradients import pair_gradients
 from weldopt.planning.cell.mesh_cull import (
     MeshCull,
     add_proxies,
     cull_data,
+    no_meshes,
     placeholder,
 )
 from weldopt.planning.cell.parts import LINK_RADIUS, robot_parts
 from weldopt.planning.cell.solid import Insides, SolidPairs, check_cell_triangles, solid_pairs
+from weldopt.planning.cell.swept import SweptResult
 
 if TYPE_CHECKING:
     from weldopt.kinematics.limits import JointLimits
@@ -93,6 +96,7 @@ moves a distance by up to a micrometre, enough to spoil a finite-difference grad
 slower here (2,000 configurations × 34 pairs: 0.34 s either way)."""
 
 _R = TypeVar("_R")
+
 
 FLOOR_SLACK_M = 1e-6
 """Beyond :meth:`CollisionModel.min_distance`'s floor [m], a mesh pair is still computed exactly
@@ -225,7 +229,7 @@ class CollisionModel:
         results = list(gd.distanceResults)[:P]
         mesh_pairs = [] if cull is None else cull.pairs.tolist()
         insides = Insides(solids, mesh_pairs)  # parts inside closed meshes
-        update: Callable[[], list[float]] = list
+        update: Callable[[], tuple[list[float], dict[int, SweptResult]]] = no_meshes
         if cull is None:
             limit = np.inf
         else:
@@ -233,10 +237,12 @@ class CollisionModel:
             update = partial(cull.update, limit, decide)
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
-            lbs: list[float] = update()  # the mesh pairs near their box: their own distances
+            lbs, swept = update()  # the mesh pairs near their box: their own distances
             row = [r.min_distance for r in results]
             for p, lb in zip(mesh_pairs, lbs, strict=True):
                 row[p] = lb if lb >= limit else row[p]
+            for j, s in swept.items():  # a capsule's through its segment
+                row[mesh_pairs[j]] = s.min_distance
             out[k] = row
             insides.collect(k, row, lbs, gd.oMg)
         insides.apply(out)
@@ -263,59 +269,7 @@ class CollisionModel:
             ``(d, G)``: ``(K, P)`` distances [m] and ``(K, P, dof)`` gradients ``∂d/∂x``.
         """
         q = self.configurations(q)
-        return self._with_trees(lambda: self._distance_gradients(q))
-
-    def _distance_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        import pinocchio as pin
-
-        model, data, gm, gd = self.pin_model, self.data, self.geom_model, self._geom_data
-        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        objects = gm.geometryObjects
-        own = list(gm.collisionPairs)[: len(self.pairs)]  # not the mesh proxies after them
-        j1 = np.array([int(objects[cp.first].parentJoint) for cp in own], dtype=int)
-        j2 = np.array([int(objects[cp.second].parentJoint) for cp in own], dtype=int)
-        P, nj = len(j1), model.njoints
-        d = np.empty((len(q), P))
-        G = np.zeros((len(q), P, model.nv))
-        J = np.zeros((nj, 6, model.nv))  # joint 0 (the universe: bodies, the base) stays zero
-        origin = np.zeros((nj, 3))
-        w1, w2, normal = np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3))
-        cull = self.cull  # culled mesh pairs: their box's distance, a zero gradient
-        if cull is not None and cull.settled:  # every mesh its hull: every pair exact
-            gd, cull = cull.full, None
-        gd = gd if cull is None else cull.data
-        results = list(gd.distanceResults)[:P]  # live proxies, as in distances()
-        mesh_pairs, limit = ([], 0.0) if cull is None else (cull.pairs.tolist(), cull.distance)
-        update: Callable[[], list[float]] = list
-        if cull is not None:
-            update = partial(cull.update, limit, False)
-        for k in range(len(q)):
-            pin.computeDistances(model, data, gm, gd, q[k])
-            lbs: list[float] = update()
-            far = {p: lb for p, lb in zip(mesh_pairs, lbs, strict=True) if lb >= limit}
-            pin.computeJointJacobians(model, data, q[k])
-            for j in range(1, nj):
-                J[j] = pin.getJointJacobian(model, data, j, frame)
-                origin[j] = data.oMi[j].translation
-            for p, r in enumerate(results):
-                if p in far:
-                    d[k, p], w1[p], w2[p], normal[p] = far[p], 0.0, 0.0, 0.0
-                    continue
-                d[k, p] = r.min_distance
-                w1[p] = r.getNearestPoint1()
-                w2[p] = r.getNearestPoint2()
-                normal[p] = r.normal
-            gap = w2 - w1
-            norm = np.linalg.norm(gap, axis=1)
-            apart = (norm > 1e-9) & (d[k] > 0.0)
-            n = np.where(apart[:, None], gap / np.where(apart, norm, 1.0)[:, None], normal)
-            for joints, w, sign in ((j1, w1, -1.0), (j2, w2, 1.0)):
-                Jv, Jw = J[joints, :3], J[joints, 3:]  # (P, 3, nv)
-                lever_x_n = np.cross(w - origin[joints], n)
-                G[k] += sign * (
-                    np.einsum("pi,piv->pv", n, Jv) + np.einsum("pi,piv->pv", lever_x_n, Jw)
-                )
-        return d, G
+        return self._with_trees(lambda: pair_gradients(self, q))
 
     def witness_points(self, x: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, float]:
         """The nearest points of pair ``p`` at one configuration ``x`` ``(dof,)``.
@@ -597,4 +551,3 @@ def check_motion(
             raise CollisionFound(refusal(model, o, what, where), sample=o.interval)
         min_proven = refined.min_proven_m
     return Clearance(float(d[k, p]), part, body, int(k), min_proven, len(q), len(model.pairs))
-

@@ -150,7 +150,8 @@ def convex_shape(points: np.ndarray, triangles: np.ndarray) -> Any:
     """The hull ``(points (H, 3), triangles (T, 3))`` as a ``coal.Convex`` (with vertex neighbours).
 
     Made through a ``BVHModelOBBRSS`` holding the hull (its tree never built) and its
-    ``buildConvexRepresentation``: a copy, kept alive by the returned shape.
+    ``buildConvexRepresentation``: a copy, kept alive by the returned shape, its bounding box
+    computed.
     """
     import coal
 
@@ -159,4 +160,6 @@ def convex_shape(points: np.ndarray, triangles: np.ndarray) -> Any:
     model.addVertices(np.asarray(points, dtype=float))
     model.addTriangles(np.asarray(triangles, dtype=np.int64))
     model.buildConvexRepresentation(False)
-    return model.convex
+    shape = model.convex
+    shape.computeLocalAABB()  # not made by the conversion (coal's broad phases read it)
+    return shape

@@ -38,11 +38,25 @@ from typing import Any, TypeVar
 import numpy as np
 
 from weldopt.planning.cell.convex import convex_hull, convex_shape
+from weldopt.planning.cell.swept import SweptCore, SweptResult, swept_core, swept_distance
 
-__all__ = ["MESH_CULL_M", "MeshCull", "TreeNeeded", "add_proxies", "cull_data", "mesh_tree"]
+__all__ = [
+    "MESH_CULL_M",
+    "MeshCull",
+    "TreeNeeded",
+    "add_proxies",
+    "cull_data",
+    "mesh_tree",
+    "no_meshes",
+]
 
-MESH_CULL_M = 0.1
-"""Below this proxy distance [m] a mesh pair's own distance is computed; above, the proxy's."""
+MESH_CULL_M = 0.03
+"""Below this proxy distance [m] beyond the margin a mesh pair's own distance is computed; above,
+the proxy's. What reads a distance exactly reads it nearer than this: the seam NLP linearises
+pairs within ``ACTIVATION_M`` (0.02 m) of the margin, OMPL's checks ask for the margin plus the
+detour inflation (0.01 m), and the proof between samples needs ``d - δ >= margin`` with ``δ`` the
+motion bound between two samples (millimetres: a lower bound 0.03 m beyond the margin passes it,
+or the refined proof bisects). 0.1 m until session 11: three times as many exact mesh queries."""
 
 _R = TypeVar("_R")
 
@@ -52,6 +66,11 @@ many."""
 
 _BOX_FACES = np.array([int(c) for c in "013032467475045051237276026064157173"]).reshape(12, 3)
 """A box's 12 triangles, outward, its corners numbered by their bits (x: 4, y: 2, z: 1)."""
+
+
+def no_meshes() -> tuple[list[float], dict[int, SweptResult]]:
+    """What :meth:`MeshCull.update` returns for a model without meshes: no proxies, no pairs."""
+    return [], {}
 
 
 def mesh_tree(vertices: np.ndarray, faces: np.ndarray) -> Any:
@@ -130,6 +149,16 @@ class MeshCull:
             (int(gm.collisionPairs[p].first), int(gm.collisionPairs[p].second))
             for p in self.pairs.tolist()
         ]
+        self._trees: dict[int, Any] = {}  # geometry object -> its mesh's tree, once built
+        # mesh pair -> (the part's core, the part, the mesh, whether the part is first): a
+        # capsule or sphere against one mesh, computed through its core (swept.py)
+        self._cores: dict[int, tuple[SweptCore, int, int, bool]] = {}
+        for j, (a, b) in enumerate(self._sides):
+            if (a in self._meshes) != (b in self._meshes):
+                part, mesh = (b, a) if a in self._meshes else (a, b)
+                core = swept_core(gm.geometryObjects[part].geometry)
+                if core is not None:
+                    self._cores[j] = (core, part, mesh, part == a)
         self._renew()
 
     def _renew(self) -> None:
@@ -157,7 +186,10 @@ class MeshCull:
             vertices, faces = self._pending.pop(g)
             obj = self.gm.geometryObjects[g]
             hull = convex_hull(vertices, faces) if g in self.solids else None
-            obj.geometry = mesh_tree(vertices, faces) if hull is None else convex_shape(*hull)
+            if hull is None:
+                obj.geometry = self._trees[g] = mesh_tree(vertices, faces)
+            else:
+                obj.geometry = convex_shape(*hull)
             self.trees_built.append(str(obj.name))
             if hull is not None:
                 self.hulls.append(str(obj.name))
@@ -205,16 +237,22 @@ class MeshCull:
         self.build(list(self._pending))
         return self.full
 
-    def _update(self) -> Callable[[float, bool], list[float]]:
+    def _update(
+        self,
+    ) -> Callable[[float, bool], tuple[list[float], dict[int, SweptResult]]]:
         """``update(limit, decide)``, to call after each ``computeDistances`` on :attr:`data`.
 
         It computes each mesh pair's own distance where its proxy is nearer than ``limit``
-        (:attr:`distance`, or less: into ``data.distanceResults``) and returns the proxies'
-        distances; it raises :class:`TreeNeeded` instead when such a pair's mesh has no tree
-        yet. With ``decide`` (only whether the distances reach ``limit`` matters), a mesh
-        without its tree is first bounded by its cells (:meth:`cells_bound`): where they are
-        all ``limit`` away, that bound stands for the proxy's (at least ``limit``).
+        (:attr:`distance`, or less) and returns the proxies' distances, and the pairs computed
+        through a part's core (:mod:`~weldopt.planning.cell.swept`: a capsule or sphere against
+        a mesh's tree) by their index among the mesh pairs; the others go into
+        ``data.distanceResults``. It raises :class:`TreeNeeded` instead when such a pair's
+        mesh has no tree yet. With ``decide`` (only whether the distances reach ``limit``
+        matters), a mesh without its tree is first bounded by its cells (:meth:`cells_bound`):
+        where they are all ``limit`` away, that bound stands for the proxy's (at least
+        ``limit``).
         """
+        import coal
         import pinocchio as pin
 
         every = list(self.data.distanceResults)
@@ -222,11 +260,19 @@ class MeshCull:
         pairs, data, gm = self.pairs.tolist(), self.data, self.gm
         ready = [a not in self._pending and b not in self._pending for a, b in self._sides]
         bound = self.cells_bound
+        cores = {j: c for j, c in self._cores.items() if c[2] in self._trees}
+        trees = dict(self._trees)
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        request.gjk_tolerance = self.gjk_tolerance
+        oMg = data.oMg
 
-        def update(limit: float, decide: bool = False) -> list[float]:
+        def update(
+            limit: float, decide: bool = False
+        ) -> tuple[list[float], dict[int, SweptResult]]:
             lbs = [r.min_distance for r in proxies]
+            swept: dict[int, SweptResult] = {}
             if min(lbs) >= limit:  # no part near any mesh's box
-                return lbs
+                return lbs, swept
             for j, (p, lb, ok) in enumerate(zip(pairs, lbs, ready, strict=True)):
                 if lb < limit:
                     if not ok:
@@ -235,8 +281,17 @@ class MeshCull:
                             raise TreeNeeded(j)
                         lbs[j] = finer
                         continue
+                    c = cores.get(j)
+                    if c is not None:
+                        core, part, mesh, first = c
+                        s = swept_distance(
+                            core, oMg[part], trees[mesh], oMg[mesh], request, result, first
+                        )
+                        if s is not None:
+                            swept[j] = s
+                            continue
                     pin.computeDistance(gm, data, p)
-            return lbs
+            return lbs, swept
 
         return update
 
