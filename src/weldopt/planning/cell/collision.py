@@ -269,7 +269,17 @@ class CollisionModel:
             ``(d, G)``: ``(K, P)`` distances [m] and ``(K, P, dof)`` gradients ``∂d/∂x``.
         """
         q = self.configurations(q)
-        return self._with_trees(lambda: pair_gradients(self, q))
+        return self._with_trees(
+            lambda: pair_gradients(
+                self.pin_model,
+                self.data,
+                self.geom_model,
+                self._geom_data,
+                self.cull,
+                len(self.pairs),
+                q,
+            )
+        )
 
     def witness_points(self, x: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray, float]:
         """The nearest points of pair ``p`` at one configuration ``x`` ``(dof,)``.

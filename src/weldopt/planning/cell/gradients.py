@@ -8,31 +8,45 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
-from weldopt.planning.cell.mesh_cull import no_meshes
+from weldopt.planning.cell.mesh_cull import MeshCull, no_meshes
 from weldopt.planning.cell.swept import SweptResult
-
-if TYPE_CHECKING:
-    from weldopt.planning.cell.collision import CollisionModel
 
 __all__ = ["pair_gradients"]
 
 
-def pair_gradients(cm: CollisionModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(d (K, P), G (K, P, dof))`` of ``cm`` at ``q`` ``(K, dof)``: distances and gradients.
+def pair_gradients(
+    model: Any,
+    data: Any,
+    gm: Any,
+    gd: Any,
+    cull: MeshCull | None,
+    n_pairs: int,
+    q: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(d (K, P), G (K, P, dof))``: a collision model's distances and gradients at ``q``.
 
-    Raises :class:`~weldopt.planning.cell.mesh_cull.TreeNeeded` where a mesh's tree is needed
-    first (the caller builds it and calls again: ``MeshCull.until_built``).
+    Args:
+        model: The Pinocchio model the parts hang on.
+        data: Its data.
+        gm: The geometry model (its first ``n_pairs`` collision pairs the model's).
+        gd: Its geometry data, used without meshes (``cull`` ``None``).
+        cull: The mesh pairs' proxies and data, or ``None``.
+        n_pairs: ``P``.
+        q: ``(K, dof)`` configurations.
+
+    Raises:
+        TreeNeeded: A mesh's tree is needed first (the caller builds it and calls again:
+            ``MeshCull.until_built``).
     """
     import pinocchio as pin
 
-    model, data, gm = cm.pin_model, cm.data, cm.geom_model
     frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     objects = gm.geometryObjects
-    own = list(gm.collisionPairs)[: len(cm.pairs)]  # not the mesh proxies after them
+    own = list(gm.collisionPairs)[:n_pairs]  # not the mesh proxies after them
     j1 = np.array([int(objects[cp.first].parentJoint) for cp in own], dtype=int)
     j2 = np.array([int(objects[cp.second].parentJoint) for cp in own], dtype=int)
     P, nj = len(j1), model.njoints
@@ -41,12 +55,9 @@ def pair_gradients(cm: CollisionModel, q: np.ndarray) -> tuple[np.ndarray, np.nd
     J = np.zeros((nj, 6, model.nv))  # joint 0 (the universe: bodies, the base) stays zero
     origin = np.zeros((nj, 3))
     w1, w2, normal = np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3))
-    cull = cm.cull  # culled mesh pairs: their box's distance, a zero gradient
-    if cull is None:
-        gd = cm.geom_data
-    elif cull.settled:  # every mesh its hull: every pair exact
+    if cull is not None and cull.settled:  # every mesh its hull: every pair exact
         gd, cull = cull.full, None
-    else:
+    elif cull is not None:  # culled mesh pairs: their box's distance, a zero gradient
         gd = cull.data
     results = list(gd.distanceResults)[:P]  # live proxies, as in distances()
     mesh_pairs, limit = ([], 0.0) if cull is None else (cull.pairs.tolist(), cull.distance)
