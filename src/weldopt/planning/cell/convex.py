@@ -19,7 +19,12 @@ the solid it closes *is* its convex hull ``H`` (qhull's, through scipy), to :dat
 3. ``|volume(S)| = volume(H)``, to what lying within the tolerance of ``∂H`` allows (twice
    the tolerance times ``H``'s area): ``S`` covers ``∂H`` once (a closed surface lying on
    ``∂H`` encloses ``degree × volume(H)``; degree 1 leaves no facet uncovered), so the points
-   the ray parity test finds inside are exactly ``H``'s.
+   the ray parity test finds inside are exactly ``H``'s. That needs ``H`` thicker than the
+   tolerance: the points of ``H`` farther than it from ``∂H`` (where ``S``'s winding number
+   is its degree) must hold more volume than the test's slack, so ``H``'s volume must exceed
+   :data:`THIN_FACTOR` times the tolerance times its area (a mean thickness ``3 V / A`` of
+   15 µm); a thinner ``H`` keeps the tree (a closed sheet thinner than the tolerance lies
+   within it of any hull, an L-shaped one's covering the L's inner corner).
 
 Where all three hold, the mesh body's geometry object gets ``H`` as a ``coal.Convex``. ``H``
 holds every vertex, hence the whole solid, so its distance to a part outside is a lower bound
@@ -37,11 +42,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONVEX_TOL_M", "convex_hull", "convex_shape"]
+__all__ = ["CONVEX_TOL_M", "THIN_FACTOR", "convex_hull", "convex_shape"]
 
 CONVEX_TOL_M = 1e-6
 """How far [m] a triangle may lie from the hull's facet plane (float32 STL coordinates are
 rounded by about 1e-7 m at 2 m): the hull's distances are at most this below the mesh's."""
+
+THIN_FACTOR = 5.0
+"""A hull's volume must exceed this times :data:`CONVEX_TOL_M` times its area (step 3): with a
+winding number of at most 1 in the tolerance's shell, a degree 0 or 2 then misses the hull's
+volume by more than the slack (``2 tol A``)."""
 
 
 def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -87,6 +97,8 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
     except ImportError:  # pragma: no cover - scipy is a dependency
         return None
     if not _on_facets(tri, sign * unit, hull.equations):
+        return None
+    if float(hull.volume) <= THIN_FACTOR * CONVEX_TOL_M * float(hull.area):  # too thin
         return None
     if abs(abs(volume) - float(hull.volume)) > 2.0 * CONVEX_TOL_M * float(hull.area):
         return None

@@ -26,8 +26,8 @@ functors are made with the data; every result proxy is then fetched again), and 
 asked is computed again from its start (:class:`TreeNeeded`). Where a mesh pair is computed,
 it is computed on the tree, so every figure is the eager tree's; a placeholder's result is
 never read. A closed mesh shown to be its own convex hull gets that hull instead of a tree
-(:mod:`~weldopt.planning.cell.convex`: GJK in microseconds however dense the mesh, its
-distances at most 1 µm below the surface's).
+(:mod:`~weldopt.planning.cell.convex`: GJK in microseconds for a hull of a few thousand
+vertices, however dense the mesh; its distances at most 1 µm below the surface's).
 """
 
 from __future__ import annotations
@@ -39,10 +39,25 @@ import numpy as np
 
 from weldopt.planning.cell.convex import convex_hull, convex_shape
 
-__all__ = ["MESH_CULL_M", "MeshCull", "TreeNeeded", "add_proxies", "cull_data", "mesh_tree"]
+__all__ = [
+    "MESH_CULL_M",
+    "SETTLED_HULL_VERTICES",
+    "MeshCull",
+    "TreeNeeded",
+    "add_proxies",
+    "cull_data",
+    "mesh_tree",
+]
 
 MESH_CULL_M = 0.1
 """Below this proxy distance [m] a mesh pair's own distance is computed; above, the proxy's."""
+
+SETTLED_HULL_VERTICES = 4096
+"""The most vertices of a hull whose pairs are computed as a primitive's (:attr:`MeshCull.settled`).
+
+coal's GJK walks a hull's vertex neighbours: 7-20 µs a pair up to about 10,000 vertices, but
+30-140 µs at 40,962 and 0.5-1.6 ms at 655,362 (a capsule 5 cm to 1 m from an icosphere's), where
+the hull's box costs 5-10 µs: a denser hull keeps its box proxy, computed exactly only near it."""
 
 _R = TypeVar("_R")
 
@@ -124,6 +139,7 @@ class MeshCull:
         self._pending = dict(pending)  # geometry object -> (vertices, faces): no tree yet
         self._meshes = frozenset(pending)  # every mesh's geometry object
         self._hull_objects: set[int] = set()
+        self._dense_hulls: set[int] = set()  # more than SETTLED_HULL_VERTICES: their proxy kept
         self.solids = dict(solids or {})  # geometry object -> its MeshSolid (a closed mesh)
         self._cell_boxes: dict[int, tuple[np.ndarray, np.ndarray, list[tuple[Any, Any]]]] = {}
         self._sides = [
@@ -162,16 +178,20 @@ class MeshCull:
             if hull is not None:
                 self.hulls.append(str(obj.name))
                 self._hull_objects.add(g)
+                if len(hull[0]) > SETTLED_HULL_VERTICES:
+                    self._dense_hulls.add(g)
         self._renew()
 
     @property
     def settled(self) -> bool:
-        """Whether every mesh has its hull: each pair then costs what a primitive's does.
+        """Whether every mesh has its hull, none of more than :data:`SETTLED_HULL_VERTICES`.
 
-        Then a model's queries compute every pair exactly on :attr:`full` (no proxy, no
-        containment test: a part overlapping a hull gets coal's penetration depth).
+        Each pair then costs about what a primitive's does, and a model's queries compute
+        every pair exactly on :attr:`full` (no proxy, no containment test: a part overlapping
+        a hull gets coal's penetration depth).
         """
-        return bool(self._meshes) and self._hull_objects == self._meshes
+        meshes = self._meshes
+        return bool(meshes) and self._hull_objects == meshes and not self._dense_hulls
 
     def build_for(self, pairs: list[int]) -> None:
         """Build the trees the model's ``pairs`` (indices) need."""

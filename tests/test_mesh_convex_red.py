@@ -1,0 +1,102 @@
+"""Red-team cases of the convex hull test (:mod:`weldopt.planning.cell.convex`).
+
+References: hand geometry (an L-shaped closed sheet, its hull covering the L's inner corner)
+and trimesh's volumes and closest points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull
+from weldopt.planning.cell.solid import is_closed
+
+
+def _pillow(thickness: float, n: int = 12, size: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A closed L-shaped sheet ``size`` [m] across: its rim at ``z = 0``, inside at ``±thickness/2``.
+
+    The L is the cells of an ``n × n`` grid within ``n // 4`` of two sides, each cell four
+    triangles about its centre (so none is a sliver: each has a vertex off the rim).
+    """
+    w = max(2, n // 4)
+    cells = {(i, j) for i in range(n) for j in range(n) if i < w or j < w}
+    index: dict[tuple, int] = {}
+    vertices: list[tuple[float, float, float]] = []
+
+    def vertex(key: tuple, xyz: tuple[float, float, float]) -> int:
+        if key not in index:
+            index[key] = len(vertices)
+            vertices.append(xyz)
+        return index[key]
+
+    def rim(a: int, b: int) -> bool:
+        return any((a + da, b + db) not in cells for da in (-1, 0) for db in (-1, 0))
+
+    faces = []
+    for s in (1, -1):
+        for i, j in sorted(cells):
+            c = vertex(
+                ("c", i, j, s), ((i + 0.5) * size / n, (j + 0.5) * size / n, s * thickness / 2)
+            )
+            ids = []
+            for a, b in ((i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)):
+                z = 0.0 if rim(a, b) else s * thickness / 2
+                key = ("n", a, b) if rim(a, b) else ("n", a, b, s)
+                ids.append(vertex(key, (a * size / n, b * size / n, z)))
+            for k in range(4):
+                tri = [ids[k], ids[(k + 1) % 4], c]
+                faces.append(tri if s == 1 else tri[::-1])
+    return np.array(vertices, dtype=float), np.array(faces)
+
+
+def test_a_closed_sheet_thinner_than_the_tolerance_is_not_its_hull() -> None:
+    # an L 1 m across and 0.1 µm thick: every triangle within the tolerance of the hull's
+    # top or bottom facet (steps 1, 2) and its volume within 2 tol x area of the hull's
+    # (step 3), but its hull covers the L's inner corner, half a metre from the sheet
+    v, f = _pillow(0.1 * CONVEX_TOL_M)
+    mesh = trimesh.Trimesh(v, f, process=False)
+    assert mesh.is_watertight and is_closed(v, f) and mesh.volume > 0.0
+    corner = np.array([[0.7, 0.7, 0.0]])
+    assert trimesh.proximity.closest_point(mesh, corner)[1][0] > 0.4
+    assert convex_hull(v, f) is None
+
+
+def test_a_dense_hull_keeps_its_box_proxy() -> None:
+    # coal's GJK walks a hull's vertex neighbours: 0.5-1.6 ms a pair for a 655,362-vertex
+    # sphere even 1 m away, where its box proxy costs 5-10 µs (30-140 µs at 40,962 vertices).
+    # Such a hull is computed exactly only near its box, as a tree is; a small hull (a box's
+    # 8 corners) still makes the model compute its pairs as a primitive's.
+    from weldopt import load_robot
+    from weldopt.planning.cell.bodies import Body, Cell
+    from weldopt.planning.cell.collision import build_collision_model
+    from weldopt.planning.cell.mesh_cull import MESH_CULL_M, SETTLED_HULL_VERTICES
+
+    robot = load_robot("kuka_kr10r1420")
+    T = np.eye(4)
+    T[:3, 3] = [0.75, 0.0, 0.45]
+    dense = trimesh.creation.icosphere(subdivisions=6, radius=0.15)  # 40,962 vertices
+    assert len(dense.vertices) > SETTLED_HULL_VERTICES
+    ball = Body("ball", "mesh", T, vertices=np.asarray(dense.vertices), faces=dense.faces)
+    model = build_collision_model(robot, Cell(bodies=(ball,)))
+    rng = np.random.default_rng(5)
+    q = np.asarray(robot.home, dtype=float) + rng.normal(0.0, 0.35, (60, 6))
+    d = model.distances(q)
+    assert model.mesh_hulls == ("ball",) and model.cull is not None
+    assert not model.cull.settled
+    exact = model.cull.exact_data()
+    import pinocchio as pin
+
+    P = len(model.pairs)
+    ref = np.empty_like(d)  # every pair on the hull
+    for k in range(len(q)):
+        pin.computeDistances(model.pin_model, model.data, model.geom_model, exact, q[k])
+        ref[k] = [r.min_distance for r in list(exact.distanceResults)[:P]]
+    near = ref < MESH_CULL_M
+    assert 0 < near.sum() < near.size
+    assert np.allclose(d[near], ref[near], atol=1e-9) and np.all(d <= ref + 1e-9)
+    small = trimesh.creation.icosphere(subdivisions=3, radius=0.15)  # 642 vertices
+    ball = Body("ball", "mesh", T, vertices=np.asarray(small.vertices), faces=small.faces)
+    model = build_collision_model(robot, Cell(bodies=(ball,)))
+    model.distances(q)
+    assert model.mesh_hulls == ("ball",) and model.cull is not None and model.cull.settled
