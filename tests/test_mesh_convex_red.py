@@ -7,6 +7,7 @@ and trimesh's volumes and closest points.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import trimesh
 
 from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull
@@ -100,3 +101,43 @@ def test_a_dense_hull_keeps_its_box_proxy() -> None:
     model = build_collision_model(robot, Cell(bodies=(ball,)))
     model.distances(q)
     assert model.mesh_hulls == ("ball",) and model.cull is not None and model.cull.settled
+
+
+def test_an_interrupted_hull_leaves_the_mesh_to_build_again(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # Ctrl-C (or any error) while a mesh's hull is tested (seconds for a dense mesh): a model
+    # kept after it (a notebook) builds that mesh again at its next query, and computes what
+    # a fresh model does (it used to loop forever, the mesh neither pending nor built)
+    from weldopt import load_robot
+    from weldopt.planning.cell import mesh_cull
+    from weldopt.planning.cell.bodies import Body, Cell
+    from weldopt.planning.cell.collision import build_collision_model
+
+    robot = load_robot("kuka_kr10r1420")
+    T = np.eye(4)
+    T[:3, 3] = [0.75, 0.0, 0.45]
+    m = trimesh.creation.icosphere(subdivisions=3, radius=0.15)
+    ball = Body("ball", "mesh", T, vertices=np.asarray(m.vertices), faces=m.faces)
+    q = np.asarray(robot.home, dtype=float) + np.random.default_rng(5).normal(0.0, 0.35, (60, 6))
+    fresh = build_collision_model(robot, Cell(bodies=(ball,))).distances(q)
+    model = build_collision_model(robot, Cell(bodies=(ball,)))
+
+    def interrupted(vertices: np.ndarray, faces: np.ndarray) -> None:
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as patch:
+        patch.setattr(mesh_cull, "convex_hull", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            model.distances(q)
+    assert model.cull is not None
+    builds = []
+    build_near = model.cull.build_near
+
+    def counted(need):  # type: ignore[no-untyped-def]
+        builds.append(need.pair)
+        if len(builds) > 10:
+            raise RuntimeError("the same tree asked for again and again")
+        build_near(need)
+
+    monkeypatch.setattr(model.cull, "build_near", counted)
+    assert np.array_equal(model.distances(q), fresh)
+    assert model.mesh_hulls == ("ball",)

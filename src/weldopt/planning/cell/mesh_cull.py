@@ -165,22 +165,30 @@ class MeshCull:
         self.update = self._update()
 
     def build(self, objects: list[int]) -> None:
-        """Build the trees of those of ``objects`` (geometry object indices) that have none."""
+        """Build the trees of those of ``objects`` (geometry object indices) that have none.
+
+        A mesh leaves the pending ones once its geometry is in its object, and the data are
+        made anew even when a build is interrupted (Ctrl-C in a hull's seconds): a model kept
+        after it builds the rest at its next query.
+        """
         todo = [g for g in dict.fromkeys(objects) if g in self._pending]
         if not todo:
             return
-        for g in todo:
-            vertices, faces = self._pending.pop(g)
-            obj = self.gm.geometryObjects[g]
-            hull = convex_hull(vertices, faces) if g in self.solids else None
-            obj.geometry = mesh_tree(vertices, faces) if hull is None else convex_shape(*hull)
-            self.trees_built.append(str(obj.name))
-            if hull is not None:
-                self.hulls.append(str(obj.name))
-                self._hull_objects.add(g)
-                if len(hull[0]) > SETTLED_HULL_VERTICES:
-                    self._dense_hulls.add(g)
-        self._renew()
+        try:
+            for g in todo:
+                vertices, faces = self._pending[g]
+                obj = self.gm.geometryObjects[g]
+                hull = convex_hull(vertices, faces) if g in self.solids else None
+                obj.geometry = mesh_tree(vertices, faces) if hull is None else convex_shape(*hull)
+                del self._pending[g]
+                self.trees_built.append(str(obj.name))
+                if hull is not None:
+                    self.hulls.append(str(obj.name))
+                    self._hull_objects.add(g)
+                    if len(hull[0]) > SETTLED_HULL_VERTICES:
+                        self._dense_hulls.add(g)
+        finally:
+            self._renew()
 
     @property
     def settled(self) -> bool:
