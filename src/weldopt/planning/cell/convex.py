@@ -19,7 +19,12 @@ the solid it closes *is* its convex hull ``H`` (qhull's, through scipy), to :dat
 3. ``|volume(S)| = volume(H)``, to what lying within the tolerance of ``∂H`` allows (twice
    the tolerance times ``H``'s area): ``S`` covers ``∂H`` once (a closed surface lying on
    ``∂H`` encloses ``degree × volume(H)``; degree 1 leaves no facet uncovered), so the points
-   the ray parity test finds inside are exactly ``H``'s.
+   the ray parity test finds inside are exactly ``H``'s. That needs ``H`` thicker than the
+   tolerance: the points of ``H`` farther than it from ``∂H`` (where ``S``'s winding number
+   is its degree) must hold more volume than the test's slack, so ``H``'s volume must exceed
+   :data:`THIN_FACTOR` times the tolerance times its area (a mean thickness ``3 V / A`` of
+   15 µm); a thinner ``H`` keeps the tree (a closed sheet thinner than the tolerance lies
+   within it of any hull, an L-shaped one's covering the L's inner corner).
 
 Where all three hold, the mesh body's geometry object gets ``H`` as a ``coal.Convex``. ``H``
 holds every vertex, hence the whole solid, so its distance to a part outside is a lower bound
@@ -37,11 +42,29 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONVEX_TOL_M", "convex_hull", "convex_shape"]
+__all__ = ["CONVEX_TOL_M", "HULL_MAX_VERTICES", "THIN_FACTOR", "convex_hull", "convex_shape"]
 
 CONVEX_TOL_M = 1e-6
 """How far [m] a triangle may lie from the hull's facet plane (float32 STL coordinates are
 rounded by about 1e-7 m at 2 m): the hull's distances are at most this below the mesh's."""
+
+HULL_MAX_VERTICES = 4096
+"""The most vertices of a hull used for a mesh; a denser convex mesh keeps its tree.
+
+coal's GJK walks a hull's vertex neighbours: 7-20 µs a pair up to about 10,000 vertices, but
+30-140 µs at 40,962 and 0.5-1.6 ms at 655,362 (a capsule 5 cm to 1 m from an icosphere's),
+while a capsule against the tree through its segment (:mod:`~weldopt.planning.cell.swept`)
+costs about 0.05-0.2 ms; and qhull takes 8-11 s for those 655,362 points against the tree's
+4.5 s. So the hull of a random :data:`HULL_SAMPLE` of the vertices is taken first (tens of
+ms): more than this many vertices on it, and the mesh keeps its tree without the full qhull."""
+
+HULL_SAMPLE = 2 * HULL_MAX_VERTICES
+"""The vertices whose hull decides whether the whole mesh's is worth computing."""
+
+THIN_FACTOR = 5.0
+"""A hull's volume must exceed this times :data:`CONVEX_TOL_M` times its area (step 3): with a
+winding number of at most 1 in the tolerance's shell, a degree 0 or 2 then misses the hull's
+volume by more than the slack (``2 tol A``)."""
 
 
 def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -77,16 +100,21 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
     sign = 1.0 if volume > 0.0 else -1.0  # the faces' orientation: outward or inward
     if not _edges_convex(v, f, sign * unit):
         return None
-    try:
-        from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial import ConvexHull, QhullError
 
-        try:
-            hull = ConvexHull(v)
-        except (QhullError, ValueError):  # flat or too few points
-            return None
-    except ImportError:  # pragma: no cover - scipy is a dependency
+    try:
+        if len(v) > HULL_SAMPLE:  # a dense round mesh: its hull as dense, qhull for seconds
+            pick = np.random.default_rng(0).choice(len(v), HULL_SAMPLE, replace=False)
+            if len(ConvexHull(v[pick]).vertices) > HULL_MAX_VERTICES:
+                return None
+        hull = ConvexHull(v)
+    except (QhullError, ValueError):  # flat or too few points
+        return None
+    if len(hull.vertices) > HULL_MAX_VERTICES:
         return None
     if not _on_facets(tri, sign * unit, hull.equations):
+        return None
+    if float(hull.volume) <= THIN_FACTOR * CONVEX_TOL_M * float(hull.area):  # too thin
         return None
     if abs(abs(volume) - float(hull.volume)) > 2.0 * CONVEX_TOL_M * float(hull.area):
         return None

@@ -26,8 +26,8 @@ functors are made with the data; every result proxy is then fetched again), and 
 asked is computed again from its start (:class:`TreeNeeded`). Where a mesh pair is computed,
 it is computed on the tree, so every figure is the eager tree's; a placeholder's result is
 never read. A closed mesh shown to be its own convex hull gets that hull instead of a tree
-(:mod:`~weldopt.planning.cell.convex`: GJK in microseconds however dense the mesh, its
-distances at most 1 µm below the surface's).
+(:mod:`~weldopt.planning.cell.convex`: GJK in microseconds for a hull of a few thousand
+vertices, however dense the mesh; its distances at most 1 µm below the surface's).
 """
 
 from __future__ import annotations
@@ -178,30 +178,39 @@ class MeshCull:
         self.update = self._update()
 
     def build(self, objects: list[int]) -> None:
-        """Build the trees of those of ``objects`` (geometry object indices) that have none."""
+        """Build the trees of those of ``objects`` (geometry object indices) that have none.
+
+        A mesh leaves the pending ones once its geometry is in its object, and the data are
+        made anew even when a build is interrupted (Ctrl-C in a hull's seconds): a model kept
+        after it builds the rest at its next query.
+        """
         todo = [g for g in dict.fromkeys(objects) if g in self._pending]
         if not todo:
             return
-        for g in todo:
-            vertices, faces = self._pending.pop(g)
-            obj = self.gm.geometryObjects[g]
-            hull = convex_hull(vertices, faces) if g in self.solids else None
-            if hull is None:
-                obj.geometry = self._trees[g] = mesh_tree(vertices, faces)
-            else:
-                obj.geometry = convex_shape(*hull)
-            self.trees_built.append(str(obj.name))
-            if hull is not None:
-                self.hulls.append(str(obj.name))
-                self._hull_objects.add(g)
-        self._renew()
+        try:
+            for g in todo:
+                vertices, faces = self._pending[g]
+                obj = self.gm.geometryObjects[g]
+                hull = convex_hull(vertices, faces) if g in self.solids else None
+                if hull is None:
+                    obj.geometry = self._trees[g] = mesh_tree(vertices, faces)
+                else:
+                    obj.geometry = convex_shape(*hull)
+                del self._pending[g]
+                self.trees_built.append(str(obj.name))
+                if hull is not None:
+                    self.hulls.append(str(obj.name))
+                    self._hull_objects.add(g)
+        finally:
+            self._renew()
 
     @property
     def settled(self) -> bool:
-        """Whether every mesh has its hull: each pair then costs what a primitive's does.
+        """Whether every mesh has its hull (of at most ``convex.HULL_MAX_VERTICES`` vertices).
 
-        Then a model's queries compute every pair exactly on :attr:`full` (no proxy, no
-        containment test: a part overlapping a hull gets coal's penetration depth).
+        Each pair then costs about what a primitive's does, and a model's queries compute
+        every pair exactly on :attr:`full` (no proxy, no containment test: a part overlapping
+        a hull gets coal's penetration depth).
         """
         return bool(self._meshes) and self._hull_objects == self._meshes
 
