@@ -3,8 +3,9 @@
 coal's distance between a robot part and a mesh's tree (``BVHModelOBBRSS``) costs time in
 proportion to the triangles near the part: a dense fixture next to the path costs a
 millisecond a pair (0.9-7 ms for a capsule against a 196,608-triangle box, nearer to farther),
-where GJK on a convex shape's support function costs microseconds (2-5 µs for the same box's
-hull, 21-29 µs for a 40,962-vertex sphere, coal walking the hull's vertex neighbours). Many
+where GJK on a convex shape's support function costs microseconds for a hull of few vertices
+(2-5 µs for the same box's hull; coal walks the hull's vertex neighbours, 21-140 µs for a
+40,962-vertex sphere's). Many
 real parts are convex (blocks, plates, pins, clamp pads), and exported finely tessellated.
 
 So when a closed mesh's exact geometry is first needed
@@ -25,6 +26,10 @@ the solid it closes *is* its convex hull ``H`` (qhull's, through scipy), to :dat
    :data:`THIN_FACTOR` times the tolerance times its area (a mean thickness ``3 V / A`` of
    15 µm); a thinner ``H`` keeps the tree (a closed sheet thinner than the tolerance lies
    within it of any hull, an L-shaped one's covering the L's inner corner).
+
+A hull of more than :data:`HULL_MAX_VERTICES` vertices is not used (coal's GJK walks them; a
+capsule through its segment against the tree is then cheaper): the hull of a sample of the
+vertices decides first, before the whole qhull.
 
 Where all three hold, the mesh body's geometry object gets ``H`` as a ``coal.Convex``. ``H``
 holds every vertex, hence the whole solid, so its distance to a part outside is a lower bound
