@@ -166,3 +166,24 @@ def test_an_interrupted_hull_leaves_the_mesh_to_build_again(monkeypatch) -> None
     monkeypatch.setattr(model.cull, "build_near", counted)
     assert np.array_equal(model.distances(q), fresh)
     assert model.mesh_hulls == ("ball",)
+
+
+def test_witness_points_take_a_numpy_integer() -> None:
+    # the viewer's closest approach comes from an argmin: a numpy integer pair index
+    from weldopt import load_robot
+    from weldopt.planning.cell.bodies import Body, Cell
+    from weldopt.planning.cell.collision import build_collision_model
+
+    robot = load_robot("kuka_kr10r1420")
+    T = np.eye(4)
+    T[:3, 3] = [0.75, 0.0, 0.45]
+    m = trimesh.creation.icosphere(subdivisions=3, radius=0.15)
+    ball = Body("ball", "mesh", T, vertices=np.asarray(m.vertices), faces=m.faces)
+    model = build_collision_model(robot, Cell(bodies=(ball,)))
+    home = np.asarray(robot.home, dtype=float)
+    a, b, d = model.witness_points(home, 0)
+    a2, b2, d2 = model.witness_points(home, np.int64(0))
+    # (coal's GJK starts from its last answer: a repeated query may differ in the 15th digit)
+    assert np.isclose(d, d2, atol=1e-12)  # (the points: where several are nearest, either)
+    assert np.allclose(a, a2, atol=1e-6) and np.allclose(b, b2, atol=1e-6)
+    assert np.isclose(np.linalg.norm(b - a), d)

@@ -45,6 +45,7 @@ thinner than the margin slips between two samples.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -290,6 +291,7 @@ class CollisionModel:
         """
         import pinocchio as pin
 
+        p = operator.index(p)  # a numpy integer too (Pinocchio's vectors take only an int)
         xk = self.configurations(x)[0]
         gd = self._geom_data
         if self.cull is not None:  # the pair's meshes on their trees
