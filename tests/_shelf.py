@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -21,6 +22,18 @@ def shelf_mesh(sub: int, dent: bool = False) -> trimesh.Trimesh:
         v[np.argmin(np.linalg.norm(v - [0.0, 0.0, SHELF[1][2] / 2.0], axis=1)), 2] -= 1e-3
         m = trimesh.Trimesh(v, m.faces, process=False)
     return m
+
+
+def shelf_body(mesh: trimesh.Trimesh | None = None, **extra) -> Any:  # type: ignore[no-untyped-def]
+    """The shelf as a body at its place: a box, or ``mesh`` (``extra``: more ``Body`` fields)."""
+    from weldopt.planning.cell.bodies import Body
+
+    T = np.eye(4)
+    T[:3, 3] = SHELF[0]
+    if mesh is None:
+        return Body("shelf", "box", T, size=np.array(SHELF[1]))
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    return Body("shelf", "mesh", T, vertices=v, faces=f, **extra)
 
 
 def near_shelf(robot, n: int, seed: int = 3) -> np.ndarray:  # type: ignore[no-untyped-def]

@@ -13,21 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from _shelf import SHELF, assert_same_plans, near_shelf, shelf_jobs
+from _shelf import SHELF, assert_same_plans, near_shelf, shelf_body, shelf_jobs, shelf_mesh
 from scipy.spatial import ConvexHull
 
 from weldopt import load_robot
 from weldopt.planning.cell import convex
-from weldopt.planning.cell.bodies import Body, Cell
+from weldopt.planning.cell.bodies import Cell
 from weldopt.planning.cell.collision import build_collision_model
 from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull
-
-
-def _box(sub: int, size: tuple[float, float, float] = SHELF[1]) -> trimesh.Trimesh:
-    m = trimesh.creation.box(extents=size)
-    for _ in range(sub):
-        m = m.subdivide()
-    return m
 
 
 def _unit(v: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -38,7 +31,7 @@ def _unit(v: np.ndarray, f: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize(
     "mesh",
     [
-        _box(6),
+        shelf_mesh(6),
         trimesh.creation.icosphere(subdivisions=4, radius=0.3),
         trimesh.creation.cylinder(0.05, 0.3, sections=128),
         trimesh.creation.capsule(0.3, 0.05, count=[32, 32]),
@@ -57,7 +50,10 @@ def test_a_convex_mesh_is_its_hull(mesh: trimesh.Trimesh) -> None:
 
 
 def test_a_subdivided_box_s_hull_is_its_eight_corners() -> None:
-    points, triangles = convex_hull(*(lambda m: (m.vertices, m.faces))(_box(7)))  # type: ignore[misc]
+    m = shelf_mesh(7)
+    hull = convex_hull(m.vertices, m.faces)
+    assert hull is not None
+    points, triangles = hull
     half = np.array(SHELF[1]) / 2.0
     assert len(points) == 8 and len(triangles) == 12
     assert np.allclose(np.abs(points), half)
@@ -65,7 +61,7 @@ def test_a_subdivided_box_s_hull_is_its_eight_corners() -> None:
     assert shape.num_points == 8 and shape.num_polygons == 12
     assert np.allclose(shape.aabb_local.min_, -half) and np.allclose(shape.aabb_local.max_, half)
     # float32 coordinates (a binary STL) off the origin: still its box, within the tolerance
-    m = _box(5)
+    m = shelf_mesh(5)
     v = (np.asarray(m.vertices) + SHELF[0]).astype(np.float32).astype(float)
     assert convex_hull(v, m.faces) is not None
 
@@ -73,7 +69,7 @@ def test_a_subdivided_box_s_hull_is_its_eight_corners() -> None:
 def test_non_convex_and_odd_meshes_keep_their_tree() -> None:
     torus = trimesh.creation.torus(0.3, 0.05)
     assert convex_hull(torus.vertices, torus.faces) is None
-    m = _box(5)
+    m = shelf_mesh(5)
     v, f = np.array(m.vertices), np.asarray(m.faces)
     top = np.isclose(v[:, 2], SHELF[1][2] / 2.0)
     dent = v.copy()
@@ -115,21 +111,10 @@ def robot():  # type: ignore[no-untyped-def]
     return load_robot("kuka_kr10r1420")
 
 
-def _shelf(kind: str, **extra) -> Body:  # type: ignore[no-untyped-def]
-    T = np.eye(4)
-    T[:3, 3] = SHELF[0]
-    if kind == "box":
-        return Body("shelf", "box", T, size=np.array(SHELF[1]))
-    m = _box(5)  # 12,288 triangles
-    return Body(
-        "shelf", "mesh", T, vertices=np.asarray(m.vertices), faces=np.asarray(m.faces), **extra
-    )
-
-
 def test_the_hull_gives_the_box_s_distances(robot) -> None:  # type: ignore[no-untyped-def]
     q = near_shelf(robot, 60)
-    box = build_collision_model(robot, Cell(bodies=(_shelf("box"),)))
-    mesh = build_collision_model(robot, Cell(bodies=(_shelf("mesh"),)))
+    box = build_collision_model(robot, Cell(bodies=(shelf_body(),)))
+    mesh = build_collision_model(robot, Cell(bodies=(shelf_body(shelf_mesh(5)),)))
     d_box, d_mesh = box.distances(q), mesh.distances(q)
     assert mesh.mesh_trees == ("shelf",) and mesh.mesh_hulls == ("shelf",)
     body = mesh.pairs[:, 1] >= 0
@@ -156,8 +141,8 @@ def test_the_hull_gives_the_box_s_distances(robot) -> None:  # type: ignore[no-u
 
 def test_the_hull_is_a_lower_bound_of_the_tree_and_a_surface_keeps_its_tree(robot) -> None:  # type: ignore[no-untyped-def]
     q = near_shelf(robot, 30)
-    mesh = build_collision_model(robot, Cell(bodies=(_shelf("mesh"),)))
-    surface = build_collision_model(robot, Cell(bodies=(_shelf("mesh", solid=False),)))
+    mesh = build_collision_model(robot, Cell(bodies=(shelf_body(shelf_mesh(5)),)))
+    surface = build_collision_model(robot, Cell(bodies=(shelf_body(shelf_mesh(5), solid=False),)))
     d, d_tree = mesh.distances(q), surface.distances(q)  # the surface: coal on the tree
     assert surface.mesh_trees == ("shelf",) and surface.mesh_hulls == ()
     assert surface.mesh_bodies == (("shelf", "surface", 12288),)
@@ -166,11 +151,11 @@ def test_the_hull_is_a_lower_bound_of_the_tree_and_a_surface_keeps_its_tree(robo
     assert np.allclose(d[apart], d_tree[apart], atol=CONVEX_TOL_M)
 
 
-def test_a_job_with_the_shelf_a_convex_mesh_plans_as_with_the_box(tmp_path: Path) -> None:
+def test_a_job_with_the_shelf_a_convex_mesh_plans_as_with_theshelf_mesh(tmp_path: Path) -> None:
     from weldopt.runs.plan import plan_task
     from weldopt.taskfile import load_task
 
-    box, mesh = shelf_jobs(tmp_path, _box(4))  # 3,072 triangles
+    box, mesh = shelf_jobs(tmp_path, shelf_mesh(4))  # 3,072 triangles
     plan_box, plan_mesh = plan_task(load_task(box)), plan_task(load_task(mesh))
     assert plan_mesh.report["collision"]["mesh_bodies"] == [
         {"name": "shelf", "kind": "solid", "triangles": 3072}

@@ -12,12 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
-from _shelf import SHELF, assert_same_plans, near_shelf, shelf_jobs, shelf_mesh
+from _shelf import assert_same_plans, near_shelf, shelf_body, shelf_jobs, shelf_mesh
 
 from weldopt import load_robot
 from weldopt.planning.cell import mesh_cull
-from weldopt.planning.cell.bodies import Body, Cell
+from weldopt.planning.cell.bodies import Cell
 from weldopt.planning.cell.collision import build_collision_model
 from weldopt.planning.cell.mesh_cull import mesh_tree
 from weldopt.planning.cell.swept import swept_core, swept_distance
@@ -26,12 +25,6 @@ from weldopt.planning.cell.swept import swept_core, swept_distance
 @pytest.fixture(scope="module")
 def robot():  # type: ignore[no-untyped-def]
     return load_robot("kuka_kr10r1420")
-
-
-def _body(m: trimesh.Trimesh) -> Body:
-    T = np.eye(4)
-    T[:3, 3] = SHELF[0]
-    return Body("shelf", "mesh", T, vertices=np.asarray(m.vertices), faces=np.asarray(m.faces))
 
 
 def test_a_sphere_and_a_capsule_through_their_core_match_coal() -> None:
@@ -83,7 +76,7 @@ def test_a_sphere_and_a_capsule_through_their_core_match_coal() -> None:
 
 
 def test_the_model_through_the_cores_equals_coal_on_the_shapes(robot, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    body = _body(shelf_mesh(4, dent=True))
+    body = shelf_body(shelf_mesh(4, dent=True))
     q = near_shelf(robot, 50)
     calls: list[int] = []
     through = mesh_cull.swept_distance

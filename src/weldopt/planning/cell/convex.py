@@ -102,8 +102,8 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
     volume = float(np.einsum("ij,ij->", tri[:, 0], normal)) / 6.0
     if volume == 0.0:
         return None
-    sign = 1.0 if volume > 0.0 else -1.0  # the faces' orientation: outward or inward
-    if not _edges_convex(v, f, sign * unit):
+    outward = unit if volume > 0.0 else -unit  # the faces wound outward or inward
+    if not _edges_convex(v, f, outward):
         return None
     from scipy.spatial import ConvexHull, QhullError
 
@@ -117,7 +117,7 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
         return None
     if len(hull.vertices) > HULL_MAX_VERTICES:
         return None
-    if not _on_facets(tri, sign * unit, hull.equations):
+    if not _on_facets(tri, outward, hull.equations):
         return None
     if float(hull.volume) <= THIN_FACTOR * CONVEX_TOL_M * float(hull.area):  # too thin
         return None
