@@ -71,3 +71,13 @@ def assert_same_plans(a, b, atol_q: float, atol_d: float) -> None:  # type: igno
     ca, cb = a.report["collision"], b.report["collision"]
     assert np.isclose(ca["min_distance_m"], cb["min_distance_m"], atol=atol_d)
     assert ca["closest"] == cb["closest"]
+
+
+def fd_gradient(model, x: np.ndarray, p: int, h: float = 1e-6) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``(dof,)`` central differences of pair ``p``'s distance at ``x`` (each joint by ``h``)."""
+    return np.array(
+        [
+            (model.distances(x + h * e)[0, p] - model.distances(x - h * e)[0, p]) / (2 * h)
+            for e in np.eye(len(x))
+        ]
+    )

@@ -13,7 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from _shelf import SHELF, assert_same_plans, near_shelf, shelf_body, shelf_jobs, shelf_mesh
+from _shelf import (
+    SHELF,
+    assert_same_plans,
+    fd_gradient,
+    near_shelf,
+    shelf_body,
+    shelf_jobs,
+    shelf_mesh,
+)
 from scipy.spatial import ConvexHull
 
 from weldopt import load_robot
@@ -131,12 +139,7 @@ def test_the_hull_gives_the_box_s_distances(robot) -> None:  # type: ignore[no-u
     pairs = np.flatnonzero(body)[cols]
     assert np.allclose(G[rows, pairs], G_box[rows, pairs], atol=1e-6)
     k, p = rows[0], pairs[0]
-    h = 1e-6
-    fd = [
-        (mesh.distances(q[k] + h * e)[0, p] - mesh.distances(q[k] - h * e)[0, p]) / (2 * h)
-        for e in np.eye(6)
-    ]
-    assert np.allclose(G[k, p], fd, atol=1e-5)
+    assert np.allclose(G[k, p], fd_gradient(mesh, q[k], p), atol=1e-5)
 
 
 def test_the_hull_is_a_lower_bound_of_the_tree_and_a_surface_keeps_its_tree(robot) -> None:  # type: ignore[no-untyped-def]

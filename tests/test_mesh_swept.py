@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _shelf import assert_same_plans, near_shelf, shelf_body, shelf_jobs, shelf_mesh
+from _shelf import assert_same_plans, fd_gradient, near_shelf, shelf_body, shelf_jobs, shelf_mesh
 
 from weldopt import load_robot
 from weldopt.planning.cell import mesh_cull
@@ -87,6 +87,7 @@ def test_the_model_through_the_cores_equals_coal_on_the_shapes(robot, monkeypatc
         return out
 
     monkeypatch.setattr(mesh_cull, "swept_distance", counted)
+    monkeypatch.setattr(mesh_cull, "mesh_cover", lambda v, f: None)  # the tree alone
     model = build_collision_model(robot, Cell(bodies=(body,)))
     d = model.distances(q)
     dg, G = model.distance_gradients(q)
@@ -104,12 +105,7 @@ def test_the_model_through_the_cores_equals_coal_on_the_shapes(robot, monkeypatc
     body_pairs = np.flatnonzero(model.pairs[:, 1] >= 0)
     k, c = np.argwhere((d[:, body_pairs] > 1e-3) & (d[:, body_pairs] < 0.02))[0]
     p = body_pairs[c]
-    h = 1e-6
-    fd = [
-        (model.distances(q[k] + h * e)[0, p] - model.distances(q[k] - h * e)[0, p]) / (2 * h)
-        for e in np.eye(6)
-    ]
-    assert np.allclose(G[k, p], fd, atol=1e-5)
+    assert np.allclose(G[k, p], fd_gradient(model, q[k], p), atol=1e-5)
 
 
 def test_a_job_with_a_non_convex_shelf_plans_as_coal_on_the_shapes(
@@ -121,6 +117,7 @@ def test_a_job_with_a_non_convex_shelf_plans_as_coal_on_the_shapes(
     _, job = shelf_jobs(tmp_path, shelf_mesh(3, dent=True))  # 768 triangles
     plan = plan_task(load_task(job))
     monkeypatch.setattr(mesh_cull, "swept_core", lambda shape: None)  # the code before
+    monkeypatch.setattr(mesh_cull, "mesh_cover", lambda v, f: None)  # (no hull proxy either)
     before = plan_task(load_task(job))
     assert plan.report["collision"]["mesh_bodies"] == [
         {"name": "shelf", "kind": "solid", "triangles": 768}

@@ -44,11 +44,11 @@ thinner than the margin slips between two samples.
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
@@ -65,16 +65,9 @@ from weldopt.planning.cell.carried import (
     stacked_limits,
 )
 from weldopt.planning.cell.gradients import pair_gradients
-from weldopt.planning.cell.mesh_cull import (
-    MeshCull,
-    add_proxies,
-    cull_data,
-    no_meshes,
-    placeholder,
-)
+from weldopt.planning.cell.mesh_cull import MeshCull, add_proxies, cull_data, placeholder
 from weldopt.planning.cell.parts import LINK_RADIUS, robot_parts
 from weldopt.planning.cell.solid import Insides, SolidPairs, check_cell_triangles, solid_pairs
-from weldopt.planning.cell.swept import SweptResult
 
 if TYPE_CHECKING:
     from weldopt.kinematics.limits import JointLimits
@@ -157,6 +150,15 @@ class CollisionModel:
     mesh_bodies: tuple[tuple[str, str, int], ...] = ()
     cull: MeshCull | None = None
 
+    @functools.cached_property
+    def _results(self) -> list[Any]:
+        """The Python proxies of the geometry data's results (a model without meshes)."""
+        return (
+            []
+            if self.cull is not None
+            else list(self._geom_data.distanceResults)[: len(self.pairs)]
+        )
+
     @property
     def geom_data(self) -> Any:
         """The geometry data computing every model pair exactly (every mesh's tree built first)."""
@@ -190,14 +192,15 @@ class CollisionModel:
         return compute() if self.cull is None else self.cull.until_built(compute)
 
     def min_distance(self, x: np.ndarray, floor: float) -> float:
-        """The smallest of :meth:`distances` at one configuration ``x`` where it is below ``floor``.
+        """The smallest of :meth:`distances` at one configuration ``x`` where it is in ``[0, floor)``.
 
-        Where it is not, some value ``>= floor`` (a lower bound): so ``min_distance(x, floor)
-        >= t`` exactly when ``distances(x).min() >= t``, for every ``t <= floor`` (OMPL's state
-        checks, which only compare with such thresholds). A mesh pair's own distance is then
-        computed only where its box is nearer than ``floor`` (plus :data:`FLOOR_SLACK_M`, the
-        box's and the mesh's distances being coal's, each good to :data:`GJK_TOLERANCE`), and
-        a mesh without its tree is first bounded by its cells
+        Where it is at least ``floor``, some value ``>= floor`` (a lower bound); where it is
+        below 0 (an overlap), some value below 0: so ``min_distance(x, floor) >= t`` exactly
+        when ``distances(x).min() >= t``, for every ``0 < t <= floor`` (OMPL's state checks,
+        which only compare with such thresholds). A mesh pair's own distance is then
+        computed only where its proxy is nearer than ``floor`` (plus :data:`FLOOR_SLACK_M`, the
+        proxy's and the mesh's distances being coal's, each good to :data:`GJK_TOLERANCE`) and
+        than every other pair, and a mesh without its tree is first bounded by its cells
         (:meth:`~weldopt.planning.cell.mesh_cull.MeshCull.cells_bound`).
 
         Args:
@@ -206,46 +209,92 @@ class CollisionModel:
         """
         q = self.configurations(x)
         cull = self.cull
-        if cull is None:
+        if cull is None or cull.settled:
             return float(self._distances(q).min())
         limit = min(float(floor) + FLOOR_SLACK_M, cull.distance)
-        return float(cull.until_built(lambda: self._distances(q, limit, True)).min())
+        return cull.until_built(lambda: self._nearest(q, limit))
+
+    def _nearest(self, q: np.ndarray, limit: float) -> float:
+        """:meth:`min_distance` of the one configuration ``q`` ``(1, dof)`` with meshes (not settled).
+
+        A mesh pair is computed only where its proxy is nearer than ``limit`` and than the
+        other pairs' smallest distance (or 0): farther, it cannot be the smallest.
+        """
+        import pinocchio as pin
+
+        cull = self.cull
+        assert cull is not None
+        pin.computeDistances(self.pin_model, self.data, self.geom_model, cull.data, q[0])
+        vals = [r.min_distance for r in cull.read]
+        n = len(cull.plain)
+        lbs = vals[n:]
+        best = min(vals[:n], default=math.inf)
+        near = min(limit, max(best, 0.0) + FLOOR_SLACK_M)
+        if min(lbs) >= near:
+            return min(best, min(lbs))
+        if min(lbs) <= 0.0:  # a part overlapping a closed mesh's proxy: inside it? (rare)
+            return float(self._distances(q, near, True).min())
+        own = cull.update(lbs, near, True, False)  # the near pairs' figures (floats)
+        for j, x in own.items():
+            lbs[j] = x if isinstance(x, float) else x.min_distance
+        return min(best, min(lbs))
 
     def _distances(
         self, q: np.ndarray, limit: float | None = None, decide: bool = False
     ) -> np.ndarray:
-        """:meth:`distances`; a mesh pair exact only below ``limit`` (the cull's by default)."""
+        """:meth:`distances`; a mesh pair exact only below ``limit`` (the cull's by default).
+
+        ``decide``: a mesh without its tree may be bounded by its cells instead
+        (:meth:`~weldopt.planning.cell.mesh_cull.MeshCull.cells_bound`, :meth:`min_distance`).
+        """
         import pinocchio as pin
 
         model, data, gm, gd = self.pin_model, self.data, self.geom_model, self._geom_data
         P = len(self.pairs)
-        out = np.empty((len(q), P))
-        cull, solids = self.cull, self.solids
-        if cull is not None and cull.settled:  # every mesh its hull: each pair as a primitive's
-            gd, cull, solids = cull.full, None, ()
-        elif cull is not None:  # a mesh pair's own distance only near its bounding box
-            gd = cull.data
-        # the results' Python proxies made once: they read the live results of every call
+        cull = self.cull
+        # the results' Python proxies, made once: they read the live results of every call
         # (iterating gd.distanceResults anew costs more per sample than coal's distances)
-        results = list(gd.distanceResults)[:P]
-        mesh_pairs = [] if cull is None else cull.pairs.tolist()
-        insides = Insides(solids, mesh_pairs)  # parts inside closed meshes
-        update: Callable[[], tuple[list[float], dict[int, SweptResult]]] = no_meshes
+        read = self._results
+        if cull is not None and cull.settled:  # every mesh its hull: each pair as a primitive's
+            gd, read = cull.full, cull.full_results[:P]
+            cull = None
         if cull is None:
-            limit = np.inf
-        else:
-            limit = cull.distance if limit is None else limit
-            update = partial(cull.update, limit, decide)
+            out = np.empty((len(q), P))
+            for k in range(len(q)):
+                pin.computeDistances(model, data, gm, gd, q[k])
+                out[k] = [r.min_distance for r in read]
+            return out
+        # a mesh pair's own distance only near its proxy
+        gd, read, n = cull.data, cull.read, len(cull.plain)
+        mesh_pairs = cull.pairs.tolist()
+        insides = Insides(self.solids, mesh_pairs)  # parts inside closed meshes
+        limit = cull.distance if limit is None else limit
+        raw = np.empty((len(q), len(read)))  # the pairs without a mesh, then the proxies
+        fixes: list[tuple[int, int, float]] = []  # (sample, mesh pair, its own distance)
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
-            lbs, swept = update()  # the mesh pairs near their box: their own distances
-            row = [r.min_distance for r in results]
-            for p, lb in zip(mesh_pairs, lbs, strict=True):
-                row[p] = lb if lb >= limit else row[p]
-            for j, s in swept.items():  # a capsule's through its segment
-                row[mesh_pairs[j]] = s.min_distance
-            out[k] = row
-            insides.collect(k, row, lbs, gd.oMg)
+            vals = [r.min_distance for r in read]
+            lbs = vals[n:]
+            if min(lbs) < limit:
+                own = cull.update(lbs, limit, decide, False)  # the mesh pairs near their proxy
+                vals[n:] = lbs  # a finer bound of a mesh without its tree (decide)
+                mine = [(k, j, x) for j, x in own.items() if isinstance(x, float)]
+                fixes += mine
+                if min(lbs) <= 0.0:  # a part overlapping a closed mesh's proxy: inside it?
+                    row = [0.0] * P
+                    for i, p in enumerate(cull.plain):
+                        row[p] = vals[i]
+                    for p, lb in zip(mesh_pairs, lbs, strict=True):
+                        row[p] = lb
+                    for _, j, x in mine:
+                        row[mesh_pairs[j]] = x
+                    insides.collect(k, row, lbs, gd.oMg)
+            raw[k] = vals
+        out = np.empty((len(q), P))
+        out[:, cull.plain] = raw[:, :n]
+        out[:, mesh_pairs] = raw[:, n:]  # a mesh pair far from its proxy: the proxy's, below
+        for k, j, x in fixes:
+            out[k, mesh_pairs[j]] = x
         insides.apply(out)
         return out
 

@@ -47,7 +47,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONVEX_TOL_M", "HULL_MAX_VERTICES", "THIN_FACTOR", "convex_hull", "convex_shape"]
+__all__ = [
+    "CONVEX_TOL_M",
+    "HULL_MAX_VERTICES",
+    "THIN_FACTOR",
+    "convex_hull",
+    "convex_shape",
+    "hull_mesh",
+    "qhull",
+    "well_formed",
+]
 
 CONVEX_TOL_M = 1e-6
 """How far [m] a triangle may lie from the hull's facet plane (float32 STL coordinates are
@@ -83,15 +92,10 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
         ``(points (H, 3) [m], triangles (T, 3))``: the hull's vertices (some of the mesh's)
         and its triangles, oriented outward; ``None`` where any test of the module fails.
     """
-    v = np.asarray(vertices, dtype=float)
-    f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) < 4:
+    mesh = well_formed(vertices, faces)
+    if mesh is None or len(mesh[1]) < 4:
         return None
-    if not np.isfinite(v).all() or f.dtype.kind not in "iu":
-        return None
-    f = f.astype(np.int64, copy=False)
-    if int(f.min()) < 0 or int(f.max()) >= len(v):
-        return None
+    v, f = mesh
     tri = v[f]  # (F, 3, 3)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # (F, 3), |n| = 2 area
     twice_area = np.linalg.norm(normal, axis=1)
@@ -105,6 +109,42 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
     outward = unit if volume > 0.0 else -unit  # the faces wound outward or inward
     if not _edges_convex(v, f, outward):
         return None
+    hull = qhull(v)
+    if hull is None:
+        return None
+    if not _on_facets(tri, outward, hull.equations):
+        return None
+    if float(hull.volume) <= THIN_FACTOR * CONVEX_TOL_M * float(hull.area):  # too thin
+        return None
+    if abs(abs(volume) - float(hull.volume)) > 2.0 * CONVEX_TOL_M * float(hull.area):
+        return None
+    return hull_mesh(v, hull)
+
+
+def well_formed(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(vertices (V, 3) float, faces (F, 3) int64)``, or ``None`` where they make no mesh.
+
+    ``None`` for the wrong shapes, no face, non-finite vertices, or indices out of range.
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        return None
+    if not np.isfinite(v).all() or f.dtype.kind not in "iu":
+        return None
+    f = f.astype(np.int64, copy=False)
+    if int(f.min()) < 0 or int(f.max()) >= len(v):
+        return None
+    return v, f
+
+
+def qhull(v: np.ndarray) -> Any | None:
+    """Scipy's (qhull's) ``ConvexHull`` of the points ``v`` ``(V, 3)``, or ``None``.
+
+    ``None`` where it has more than :data:`HULL_MAX_VERTICES` vertices (decided on the hull of
+    a random :data:`HULL_SAMPLE` of them first, before the whole qhull of a dense round mesh)
+    or cannot be made (flat, too few points).
+    """
     from scipy.spatial import ConvexHull, QhullError
 
     try:
@@ -115,14 +155,11 @@ def convex_hull(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
         hull = ConvexHull(v)
     except (QhullError, ValueError):  # flat or too few points
         return None
-    if len(hull.vertices) > HULL_MAX_VERTICES:
-        return None
-    if not _on_facets(tri, outward, hull.equations):
-        return None
-    if float(hull.volume) <= THIN_FACTOR * CONVEX_TOL_M * float(hull.area):  # too thin
-        return None
-    if abs(abs(volume) - float(hull.volume)) > 2.0 * CONVEX_TOL_M * float(hull.area):
-        return None
+    return hull if len(hull.vertices) <= HULL_MAX_VERTICES else None
+
+
+def hull_mesh(v: np.ndarray, hull: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(points (H, 3), triangles (T, 3))``: qhull's ``hull`` of ``v``, its triangles outward."""
     points = v[hull.vertices]
     index = np.full(len(v), -1, dtype=np.int64)
     index[hull.vertices] = np.arange(len(hull.vertices))

@@ -7,7 +7,6 @@ and the contract; this is its computation, one configuration at a time.
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -59,16 +58,18 @@ def pair_gradients(
         gd, cull = cull.full, None
     elif cull is not None:  # culled mesh pairs: their box's distance, a zero gradient
         gd = cull.data
-    results = list(gd.distanceResults)[:P]  # live proxies, as in distances()
+    every = list(gd.distanceResults)  # live proxies, as in distances()
+    results = every[:P]
     mesh_pairs, limit = ([], 0.0) if cull is None else (cull.pairs.tolist(), cull.distance)
-    update: Callable[[], tuple[list[float], dict[int, SweptResult]]] = no_meshes
+    update: Callable[[list[float], float, bool, bool], dict[int, float | SweptResult]] = no_meshes
     if cull is not None:
-        update = partial(cull.update, limit, False)
+        update = cull.update
     for k in range(len(q)):
         pin.computeDistances(model, data, gm, gd, q[k])
-        lbs, swept = update()
+        lbs = [] if cull is None else [r.min_distance for r in every[P:]]
+        swept = update(lbs, limit, False, True) if lbs and min(lbs) < limit else {}
         far = {p: lb for p, lb in zip(mesh_pairs, lbs, strict=True) if lb >= limit}
-        through = {mesh_pairs[j]: s for j, s in swept.items()}
+        through = {mesh_pairs[j]: s for j, s in swept.items() if isinstance(s, SweptResult)}
         pin.computeJointJacobians(model, data, q[k])
         for j in range(1, nj):
             J[j] = pin.getJointJacobian(model, data, j, frame)

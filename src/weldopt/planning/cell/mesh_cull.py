@@ -28,17 +28,30 @@ it is computed on the tree, so every figure is the eager tree's; a placeholder's
 never read. A closed mesh shown to be its own convex hull gets that hull instead of a tree
 (:mod:`~weldopt.planning.cell.convex`: GJK in microseconds for a hull of a few thousand
 vertices, however dense the mesh; its distances at most 1 µm below the surface's).
+
+**With its tree, a mesh's proxy becomes its convex hull** (a tighter lower bound than its box,
+at about a box's cost), and a near pair whose hull witness lies where the mesh covers the
+hull's boundary takes the hull's figure, which is then the mesh's
+(:mod:`~weldopt.planning.cell.cover`); only the others go to the tree.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
 
 from weldopt.planning.cell.convex import convex_hull, convex_shape
-from weldopt.planning.cell.swept import SweptCore, SweptResult, swept_core, swept_distance
+from weldopt.planning.cell.cover import Cover, core_gap, mesh_cover
+from weldopt.planning.cell.swept import (
+    SweptCore,
+    SweptResult,
+    swept_core,
+    swept_distance,
+    swept_gap,
+)
 
 __all__ = [
     "MESH_CULL_M",
@@ -68,9 +81,11 @@ _BOX_FACES = np.array([int(c) for c in "013032467475045051237276026064157173"]).
 """A box's 12 triangles, outward, its corners numbered by their bits (x: 4, y: 2, z: 1)."""
 
 
-def no_meshes() -> tuple[list[float], dict[int, SweptResult]]:
-    """What :meth:`MeshCull.update` returns for a model without meshes: no proxies, no pairs."""
-    return [], {}
+def no_meshes(
+    lbs: list[float], limit: float, decide: bool = False, witness: bool = False
+) -> dict[int, float | SweptResult]:
+    """:meth:`MeshCull.update` for a model without meshes: no pairs computed."""
+    return {}
 
 
 def mesh_tree(vertices: np.ndarray, faces: np.ndarray) -> Any:
@@ -117,6 +132,11 @@ class MeshCull:
         gm: The geometry model.
         data: Pinocchio ``GeometryData`` with the mesh pairs inactive (the proxies active).
         full: ``GeometryData`` with the model's pairs active (the proxies inactive).
+        data_results: The Python proxies of :attr:`data`'s results (the model's pairs, then
+            the proxies'), made once: they read each call's live results.
+        full_results: :attr:`full`'s.
+        plain: The model's pairs without a mesh side (indices, ascending).
+        read: Those of :attr:`data_results` a query reads: :attr:`plain`'s, then the proxies'.
         trees_built: The names of the geometry objects whose exact geometry has been built, in
             order: a tree, or for a closed mesh that is its own convex hull, that hull.
         hulls: Those of them given their convex hull (:mod:`~weldopt.planning.cell.convex`).
@@ -133,6 +153,7 @@ class MeshCull:
         solids: dict[int, Any] | None = None,
     ) -> None:
         self.pairs = np.array(meshed, dtype=int)
+        self.plain = sorted(set(range(n_pairs)) - set(meshed))  # the model's pairs without a mesh
         self.proxies = n_pairs + np.arange(len(meshed), dtype=int)
         self.distance = MESH_CULL_M + float(margin)
         self.gm = gm
@@ -153,6 +174,15 @@ class MeshCull:
         # mesh pair -> (the part's core, the part, the mesh, whether the part is first): a
         # capsule or sphere against one mesh, computed through its core (swept.py)
         self._cores: dict[int, tuple[SweptCore, int, int, bool]] = {}
+        # a mesh's proxy object (its box, then its hull: cover.py), and its cover once built
+        self._proxy_objects: dict[int, int] = {}
+        for j, (a, b) in enumerate(self._sides):
+            cp = gm.collisionPairs[int(self.proxies[j])]
+            for side, proxy in ((a, int(cp.first)), (b, int(cp.second))):
+                if side in self._meshes:
+                    self._proxy_objects[side] = proxy
+        self._covers: dict[int, Cover] = {}  # in the world where the mesh is fixed
+        self._moving = {g for g in self._meshes if int(gm.geometryObjects[g].parentJoint) != 0}
         for j, (a, b) in enumerate(self._sides):
             if (a in self._meshes) != (b in self._meshes):
                 part, mesh = (b, a) if a in self._meshes else (a, b)
@@ -175,6 +205,10 @@ class MeshCull:
         for p in self.pairs.tolist():
             data.activeCollisionPairs[p] = False
         self.full, self.data = full, data
+        # their results' Python proxies, made once (they read each call's live results)
+        self.full_results = list(full.distanceResults)
+        self.data_results = list(data.distanceResults)
+        self.read = [self.data_results[i] for i in [*self.plain, *self.proxies.tolist()]]
         self.update = self._update()
 
     def build(self, objects: list[int]) -> None:
@@ -194,6 +228,9 @@ class MeshCull:
                 hull = convex_hull(vertices, faces) if g in self.solids else None
                 if hull is None:
                     obj.geometry = self._trees[g] = mesh_tree(vertices, faces)
+                    cover = mesh_cover(vertices, faces)  # None: no hull of use
+                    if cover is not None:
+                        self._cover(g, cover)
                 else:
                     obj.geometry = convex_shape(*hull)
                 del self._pending[g]
@@ -203,6 +240,17 @@ class MeshCull:
                     self._hull_objects.add(g)
         finally:
             self._renew()
+
+    def _cover(self, g: int, cover: Cover) -> None:
+        """Make mesh ``g``'s hull its proxy, its ``cover`` saying where the hull's distance is exact."""
+        obj = self.gm.geometryObjects[g]
+        proxy = self.gm.geometryObjects[self._proxy_objects[g]]
+        proxy.geometry = cover.shape
+        proxy.placement = obj.placement
+        if g not in self._moving:  # its frame's placement never changes: the cover in the world
+            M = obj.placement
+            cover = cover.placed(np.asarray(M.rotation), np.asarray(M.translation))
+        self._covers[g] = cover
 
     @property
     def settled(self) -> bool:
@@ -248,40 +296,49 @@ class MeshCull:
 
     def _update(
         self,
-    ) -> Callable[[float, bool], tuple[list[float], dict[int, SweptResult]]]:
-        """``update(limit, decide)``, to call after each ``computeDistances`` on :attr:`data`.
+    ) -> Callable[[list[float], float, bool, bool], dict[int, float | SweptResult]]:
+        """``update(lbs, limit, decide, witness)``, to call after each ``computeDistances`` on :attr:`data`.
 
-        It computes each mesh pair's own distance where its proxy is nearer than ``limit``
-        (:attr:`distance`, or less) and returns the proxies' distances, and the pairs computed
-        through a part's core (:mod:`~weldopt.planning.cell.swept`: a capsule or sphere against
-        a mesh's tree) by their index among the mesh pairs; the others go into
-        ``data.distanceResults``. It raises :class:`TreeNeeded` instead when such a pair's
+        ``lbs`` are the proxies' distances just computed (``data.distanceResults`` after the
+        model's pairs). It computes each mesh pair's own distance where its proxy is nearer
+        than ``limit`` (:attr:`distance`, or less) and returns those computed as their hull
+        proxy's (:mod:`~weldopt.planning.cell.cover`: where its nearest points are on the
+        meshes) or through a part's core (:mod:`~weldopt.planning.cell.swept`: a capsule or
+        sphere against a mesh's tree), by their index among the mesh pairs: each pair's
+        figure, the others' computed by coal into ``data.distanceResults`` too (a part's core
+        crossing the mesh: minus the radius, :func:`~weldopt.planning.cell.swept.swept_gap`);
+        with ``witness`` (the gradients), a :class:`SweptResult` for those two kinds (a
+        crossing core's with coal's points and normal on the part's shape), the others in
+        ``data.distanceResults`` alone. It raises :class:`TreeNeeded` instead when such a pair's
         mesh has no tree yet. With ``decide`` (only whether the distances reach ``limit``
         matters), a mesh without its tree is first bounded by its cells (:meth:`cells_bound`):
-        where they are all ``limit`` away, that bound stands for the proxy's (at least
-        ``limit``).
+        where they are all ``limit`` away, that bound replaces the proxy's in ``lbs`` (at
+        least ``limit``).
         """
         import coal
         import pinocchio as pin
 
-        every = list(self.data.distanceResults)
+        every = self.data_results
         proxies = [every[i] for i in self.proxies.tolist()]
         pairs, data, gm = self.pairs.tolist(), self.data, self.gm
         ready = [a not in self._pending and b not in self._pending for a, b in self._sides]
         bound = self.cells_bound
         cores = {j: c for j, c in self._cores.items() if c[2] in self._trees}
         trees = dict(self._trees)
+        # mesh pair -> its mesh sides' covers (side 0 or 1, cover, moving), every mesh side's built
+        covers: dict[int, list[tuple[int, Cover, bool]]] = {}
+        for j, sides in enumerate(self._sides):
+            meshes = [(k, g) for k, g in enumerate(sides) if g in self._meshes]
+            if all(g in self._covers for _, g in meshes):
+                covers[j] = [(k, self._covers[g], g in self._moving) for k, g in meshes]
         request, result = coal.DistanceRequest(), coal.DistanceResult()
         request.gjk_tolerance = self.gjk_tolerance
         oMg = data.oMg
 
         def update(
-            limit: float, decide: bool = False
-        ) -> tuple[list[float], dict[int, SweptResult]]:
-            lbs = [r.min_distance for r in proxies]
-            swept: dict[int, SweptResult] = {}
-            if min(lbs) >= limit:  # no part near any mesh's box
-                return lbs, swept
+            lbs: list[float], limit: float, decide: bool = False, witness: bool = False
+        ) -> dict[int, float | SweptResult]:
+            own: dict[int, float | SweptResult] = {}
             for j, (p, lb, ok) in enumerate(zip(pairs, lbs, ready, strict=True)):
                 if lb < limit:
                     if not ok:
@@ -290,17 +347,42 @@ class MeshCull:
                             raise TreeNeeded(j)
                         lbs[j] = finer
                         continue
+                    sides = covers.get(j)
+                    if sides is not None and lb > 1e-9:  # the hull's points on the mesh?
+                        s = _on_cover(proxies[j], sides, self._sides[j], oMg, witness)
+                        if s is not None:
+                            own[j] = s
+                            continue
                     c = cores.get(j)
                     if c is not None:
                         core, part, mesh, first = c
+                        if not witness:  # the figure alone (a crossing core: -radius)
+                            x = None
+                            if sides is not None and len(sides) == 1:  # overlapping its hull
+                                cover, moving = sides[0][1], sides[0][2]
+                                Mp, Mm = oMg[part], oMg[mesh]
+                                x = core_gap(core, Mp, cover, Mm, moving, request, result)
+                            if x is None:
+                                x = swept_gap(
+                                    core, oMg[part], trees[mesh], oMg[mesh], request, result
+                                )
+                            own[j] = x
+                            continue
                         s = swept_distance(
                             core, oMg[part], trees[mesh], oMg[mesh], request, result, first
                         )
-                        if s is not None:
-                            swept[j] = s
-                            continue
+                        if s is None:  # the core crosses: minus the radius, coal's direction
+                            pin.computeDistance(gm, data, p)
+                            r = every[p]
+                            n = np.asarray(r.normal, dtype=float)
+                            a, b = r.getNearestPoint1(), r.getNearestPoint2()
+                            s = SweptResult(-core.radius, a, b, n)
+                        own[j] = s
+                        continue
                     pin.computeDistance(gm, data, p)
-            return lbs, swept
+                    if not witness:
+                        own[j] = every[p].min_distance
+            return own
 
         return update
 
@@ -374,6 +456,39 @@ class MeshCull:
             ]
             self._cell_boxes[g] = (centre, half, boxes)
         return self._cell_boxes[g]
+
+
+def _on_cover(
+    r: Any,
+    sides: list[tuple[int, Cover, bool]],
+    objects: tuple[int, int],
+    oMg: Any,
+    witness: bool,
+) -> float | SweptResult | None:
+    """A mesh pair's distance as its hull proxy's ``r``, where the proxy's nearest points are on the meshes.
+
+    The figure alone, or with ``witness`` its nearest points and normal; ``None`` where a
+    nearest point is not on its mesh (or not surely): the pair is computed on the tree.
+    """
+    p1 = p2 = None
+    for k, cover, moving in sides:
+        if k == 0:
+            p = p1 = r.getNearestPoint1()
+        else:
+            p = p2 = r.getNearestPoint2()
+        if moving:  # the point in the mesh's frame
+            p = oMg[objects[k]].actInv(p)
+        if not cover.covers(p):
+            return None
+    if not witness:
+        return float(r.min_distance)
+    p1 = r.getNearestPoint1() if p1 is None else p1
+    p2 = r.getNearestPoint2() if p2 is None else p2
+    gap = p2 - p1
+    norm = math.sqrt(float(gap @ gap))
+    if not norm > 1e-12:
+        return None
+    return SweptResult(float(r.min_distance), p1, p2, gap / norm)
 
 
 def add_proxies(gm: Any, n_pairs: int, first: int, bodies: list[Any]) -> tuple[int, ...]:

@@ -315,9 +315,10 @@ def solid_pairs(
 class Insides:
     """The robot parts inside closed meshes, collected sample by sample, their distances negated.
 
-    A part can be inside a solid only where it overlaps the solid's bounding box (its box
-    proxy's distance <= 0, :mod:`weldopt.planning.cell.mesh_cull`) and not its surface (its
-    distance > 0): only those part centres are tested.
+    A part can be inside a solid only where it overlaps the solid's proxy (its bounding box, or
+    once its tree is built its convex hull: the proxy's distance <= 0,
+    :mod:`weldopt.planning.cell.mesh_cull`) and not its surface (its distance > 0): only those
+    part centres are tested.
     """
 
     def __init__(self, solids: tuple[SolidPairs, ...], mesh_pairs: list[int]) -> None:

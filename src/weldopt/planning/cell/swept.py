@@ -28,7 +28,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SweptCore", "SweptResult", "swept_core", "swept_distance"]
+__all__ = [
+    "SweptCore",
+    "SweptResult",
+    "core_distance",
+    "swept_core",
+    "swept_distance",
+    "swept_gap",
+]
 
 
 @dataclass(frozen=True)
@@ -38,10 +45,12 @@ class SweptCore:
     Attributes:
         tree: The core as a coal tree of one degenerate triangle, in the shape's frame.
         radius: [m].
+        half: The segment's half length [m] along the shape's z axis (0 for a sphere).
     """
 
     tree: Any
     radius: float
+    half: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -71,7 +80,7 @@ def swept_core(shape: Any) -> SweptCore | None:
         h = float(shape.halfLength)
         corners = np.array([[0.0, 0.0, -h], [0.0, 0.0, h], [0.0, 0.0, h]])
     elif isinstance(shape, coal.Sphere):
-        corners = np.zeros((3, 3))
+        h, corners = 0.0, np.zeros((3, 3))
     else:
         return None
     tree = coal.BVHModelOBBRSS()
@@ -79,7 +88,7 @@ def swept_core(shape: Any) -> SweptCore | None:
     tree.addVertices(corners)
     tree.addTriangles(np.array([[0, 1, 2]], dtype=np.int64))
     tree.endModel()
-    return SweptCore(tree, float(shape.radius))
+    return SweptCore(tree, float(shape.radius), h)
 
 
 def swept_distance(
@@ -102,17 +111,7 @@ def swept_distance(
         result: A coal ``DistanceResult`` to compute into (cleared here).
         part_first: Whether the part is the pair's first side (else the mesh is).
     """
-    import coal
-
-    result.clear()
-    d = coal.distance(
-        core.tree,
-        coal.Transform3s(M_part.rotation, M_part.translation),
-        tree,
-        coal.Transform3s(M_mesh.rotation, M_mesh.translation),
-        request,
-        result,
-    )
+    d = core_distance(core, M_part, tree, M_mesh, request, result)
     if not d > 1e-12:  # the core touches or crosses the mesh (or no figure): coal on its shape
         return None
     a = result.getNearestPoint1()  # on the core
@@ -126,3 +125,39 @@ def swept_distance(
     if part_first:
         return SweptResult(d - core.radius, a, b, n)
     return SweptResult(d - core.radius, b, a, -n)
+
+
+def swept_gap(
+    core: SweptCore, M_part: Any, tree: Any, M_mesh: Any, request: Any, result: Any
+) -> float:
+    """The part's signed distance to a mesh's tree through its core, the figure alone [m].
+
+    The core's distance less the radius; where the core touches or crosses the mesh, minus
+    the radius: the part then overlaps the mesh at least that deep (a move shorter than the
+    radius leaves the point where the core meets the mesh within the radius of the moved
+    core), and coal's own figure there (the part's shape against every triangle near it,
+    unpruned) costs about a millisecond a pair on a 196,608-triangle mesh.
+
+    Args: as :func:`swept_distance` (``part_first`` aside: the figure is the pair's).
+    """
+    d = core_distance(core, M_part, tree, M_mesh, request, result)
+    return d - core.radius if d > 1e-12 else -core.radius
+
+
+def core_distance(
+    core: SweptCore, M_part: Any, shape: Any, M_shape: Any, request: Any, result: Any
+) -> float:
+    """Coal's distance [m] from the part's core to a shape (a tree, or a hull), into ``result``."""
+    import coal
+
+    result.clear()
+    return float(
+        coal.distance(
+            core.tree,
+            coal.Transform3s(M_part.rotation, M_part.translation),
+            shape,
+            coal.Transform3s(M_shape.rotation, M_shape.translation),
+            request,
+            result,
+        )
+    )
