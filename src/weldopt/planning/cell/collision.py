@@ -64,10 +64,11 @@ from weldopt.planning.cell.carried import (
     stacked_configuration,
     stacked_limits,
 )
+from weldopt.planning.cell.culled import culled_distances, nearest
 from weldopt.planning.cell.gradients import pair_gradients
 from weldopt.planning.cell.mesh_cull import MeshCull, add_proxies, cull_data, placeholder
 from weldopt.planning.cell.parts import LINK_RADIUS, robot_parts
-from weldopt.planning.cell.solid import Insides, SolidPairs, check_cell_triangles, solid_pairs
+from weldopt.planning.cell.solid import SolidPairs, check_cell_triangles, solid_pairs
 
 if TYPE_CHECKING:
     from weldopt.kinematics.limits import JointLimits
@@ -215,29 +216,18 @@ class CollisionModel:
         return cull.until_built(lambda: self._nearest(q, limit))
 
     def _nearest(self, q: np.ndarray, limit: float) -> float:
-        """:meth:`min_distance` of the one configuration ``q`` ``(1, dof)`` with meshes (not settled).
-
-        A mesh pair is computed only where its proxy is nearer than ``limit`` and than the
-        other pairs' smallest distance (or 0): farther, it cannot be the smallest.
-        """
-        import pinocchio as pin
-
-        cull = self.cull
-        assert cull is not None
-        pin.computeDistances(self.pin_model, self.data, self.geom_model, cull.data, q[0])
-        vals = [r.min_distance for r in cull.read]
-        n = len(cull.plain)
-        lbs = vals[n:]
-        best = min(vals[:n], default=math.inf)
-        near = min(limit, max(best, 0.0) + FLOOR_SLACK_M)
-        if min(lbs) >= near:
-            return min(best, min(lbs))
-        if min(lbs) <= 0.0:  # a part overlapping a closed mesh's proxy: inside it? (rare)
-            return float(self._distances(q, near, True).min())
-        own = cull.update(lbs, near, True, False)  # the near pairs' figures (floats)
-        for j, x in own.items():
-            lbs[j] = x if isinstance(x, float) else x.min_distance
-        return min(best, min(lbs))
+        """:meth:`min_distance` of the one configuration ``q`` ``(1, dof)`` with meshes (not settled)."""
+        assert self.cull is not None
+        return nearest(
+            self.pin_model,
+            self.data,
+            self.geom_model,
+            self.cull,
+            q,
+            limit,
+            FLOOR_SLACK_M,
+            lambda near: float(self._distances(q, near, True).min()),
+        )
 
     def _distances(
         self, q: np.ndarray, limit: float | None = None, decide: bool = False
@@ -258,44 +248,13 @@ class CollisionModel:
         if cull is not None and cull.settled:  # every mesh its hull: each pair as a primitive's
             gd, read = cull.full, cull.full_results[:P]
             cull = None
-        if cull is None:
-            out = np.empty((len(q), P))
-            for k in range(len(q)):
-                pin.computeDistances(model, data, gm, gd, q[k])
-                out[k] = [r.min_distance for r in read]
-            return out
-        # a mesh pair's own distance only near its proxy
-        gd, read, n = cull.data, cull.read, len(cull.plain)
-        mesh_pairs = cull.pairs.tolist()
-        insides = Insides(self.solids, mesh_pairs)  # parts inside closed meshes
-        limit = cull.distance if limit is None else limit
-        raw = np.empty((len(q), len(read)))  # the pairs without a mesh, then the proxies
-        fixes: list[tuple[int, int, float]] = []  # (sample, mesh pair, its own distance)
+        if cull is not None:  # a mesh pair's own distance only near its proxy
+            limit = cull.distance if limit is None else limit
+            return culled_distances(model, data, gm, cull, self.solids, P, q, limit, decide)
+        out = np.empty((len(q), P))
         for k in range(len(q)):
             pin.computeDistances(model, data, gm, gd, q[k])
-            vals = [r.min_distance for r in read]
-            lbs = vals[n:]
-            if min(lbs) < limit:
-                own = cull.update(lbs, limit, decide, False)  # the mesh pairs near their proxy
-                vals[n:] = lbs  # a finer bound of a mesh without its tree (decide)
-                mine = [(k, j, x) for j, x in own.items() if isinstance(x, float)]
-                fixes += mine
-                if min(lbs) <= 0.0:  # a part overlapping a closed mesh's proxy: inside it?
-                    row = [0.0] * P
-                    for i, p in enumerate(cull.plain):
-                        row[p] = vals[i]
-                    for p, lb in zip(mesh_pairs, lbs, strict=True):
-                        row[p] = lb
-                    for _, j, x in mine:
-                        row[mesh_pairs[j]] = x
-                    insides.collect(k, row, lbs, gd.oMg)
-            raw[k] = vals
-        out = np.empty((len(q), P))
-        out[:, cull.plain] = raw[:, :n]
-        out[:, mesh_pairs] = raw[:, n:]  # a mesh pair far from its proxy: the proxy's, below
-        for k, j, x in fixes:
-            out[k, mesh_pairs[j]] = x
-        insides.apply(out)
+            out[k] = [r.min_distance for r in read]
         return out
 
     def distance_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
