@@ -49,6 +49,7 @@ import numpy as np
 
 __all__ = [
     "CONVEX_TOL_M",
+    "HULL_MAX_NEIGHBOURS",
     "HULL_MAX_VERTICES",
     "THIN_FACTOR",
     "convex_hull",
@@ -71,6 +72,12 @@ while a capsule against the tree through its segment (:mod:`~weldopt.planning.ce
 costs about 0.05-0.2 ms; and qhull takes 8-11 s for those 655,362 points against the tree's
 4.5 s. So the hull of a random :data:`HULL_SAMPLE` of the vertices is taken first (tens of
 ms): more than this many vertices on it, and the mesh keeps its tree without the full qhull."""
+
+HULL_MAX_NEIGHBOURS = 254
+"""The most neighbours a hull vertex may have: coal 3.0.3's ``Convex`` keeps their count in a
+byte and its ``buildConvexRepresentation`` raises ``Too many neighbors`` from 255 (a cylinder's
+or a pipe's cap of 256 sides, which qhull triangulates as a fan from one vertex); such a mesh
+keeps its tree."""
 
 HULL_SAMPLE = 2 * HULL_MAX_VERTICES
 """The vertices whose hull decides whether the whole mesh's is worth computing."""
@@ -142,8 +149,9 @@ def qhull(v: np.ndarray) -> Any | None:
     """Scipy's (qhull's) ``ConvexHull`` of the points ``v`` ``(V, 3)``, or ``None``.
 
     ``None`` where it has more than :data:`HULL_MAX_VERTICES` vertices (decided on the hull of
-    a random :data:`HULL_SAMPLE` of them first, before the whole qhull of a dense round mesh)
-    or cannot be made (flat, too few points).
+    a random :data:`HULL_SAMPLE` of them first, before the whole qhull of a dense round mesh),
+    a vertex with more than :data:`HULL_MAX_NEIGHBOURS` neighbours, or cannot be made (flat,
+    too few points).
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -155,7 +163,10 @@ def qhull(v: np.ndarray) -> Any | None:
         hull = ConvexHull(v)
     except (QhullError, ValueError):  # flat or too few points
         return None
-    return hull if len(hull.vertices) <= HULL_MAX_VERTICES else None
+    if len(hull.vertices) > HULL_MAX_VERTICES:
+        return None
+    edges = np.unique(np.sort(hull.simplices[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    return hull if np.bincount(edges.ravel()).max() <= HULL_MAX_NEIGHBOURS else None
 
 
 def hull_mesh(v: np.ndarray, hull: Any) -> tuple[np.ndarray, np.ndarray]:
