@@ -18,13 +18,26 @@ from weldopt import load_robot
 from weldopt.planning.cell import mesh_cull
 from weldopt.planning.cell.bodies import Cell
 from weldopt.planning.cell.collision import build_collision_model
-from weldopt.planning.cell.convex import convex_hull, qhull
+from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull, qhull
 from weldopt.planning.cell.cover import mesh_cover
+from weldopt.planning.cell.mesh_cull import mesh_tree
+from weldopt.planning.cell.swept import swept_core
 
 
 @pytest.fixture(scope="module")
 def robot():  # type: ignore[no-untyped-def]
     return load_robot("kuka_kr10r1420")
+
+
+def _to_mesh(tree, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
+    """coal's distance from the point ``p`` to the mesh's tree."""
+    import coal
+
+    core = swept_core(coal.Sphere(0.0))
+    assert core is not None
+    tf = coal.Transform3s(np.eye(3), np.asarray(p, dtype=float))
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    return float(coal.distance(core.tree, tf, tree, coal.Transform3s(), request, result))
 
 
 @pytest.mark.parametrize("sections", [256, 300])
@@ -57,3 +70,48 @@ def test_a_round_mesh_whose_hull_coal_refuses_keeps_its_tree(robot, sections: in
 def test_a_pipe_of_fewer_sides_keeps_its_cover() -> None:
     pipe = trimesh.creation.annulus(r_min=0.04, r_max=0.05, height=0.3, sections=200)
     assert mesh_cover(pipe.vertices, pipe.faces) is not None
+
+
+def _arc_sheet(n: int, radius: float, span: float, slot: int) -> tuple[np.ndarray, np.ndarray]:
+    """An open sheet bent along an arc of ``n`` strips (``span`` [rad]), strip ``slot`` cut out."""
+    phi = np.linspace(0.0, span, n + 1)
+    ring = np.c_[radius * np.cos(phi), radius * np.sin(phi)]
+    v = np.vstack([np.c_[ring, np.zeros(n + 1)], np.c_[ring, np.full(n + 1, 0.2)]])
+    faces = [
+        t for i in range(n) if i != slot for t in ([i, i + 1, n + 2 + i], [i, n + 2 + i, n + 1 + i])
+    ]
+    return v, np.array(faces)
+
+
+def test_a_point_near_a_nearly_coplanar_facets_plane_is_not_taken_off_that_facet() -> None:
+    """A sheet bent 1 mrad a strip, one strip cut out: the slot's hull facet is not on the mesh.
+
+    Its points within ``ON_PLANE_M`` (0.1 µm) of the next strip's plane reach 0.1 mm from
+    their shared edge: they were taken as on that strip (covered whole), 0.1 mm off the mesh
+    (the hull's figure there that far below the mesh's, not within the tolerance).
+    """
+    v, f = _arc_sheet(100, 0.5, 0.1, 50)
+    cover = mesh_cover(v, f)
+    assert cover is not None
+    tree = mesh_tree(v, f)
+    a, b = v[50] + [0.0, 0.0, 0.1], v[51] + [0.0, 0.0, 0.1]  # across the slot, mid-height
+    across = (b - a) / np.linalg.norm(b - a)
+    for e in (1e-5, 3e-5, 1e-4):
+        p = a + e * across
+        assert _to_mesh(tree, p) > 0.9 * e  # off the mesh
+        assert not cover.covers(p) and not cover.covers(b - e * across)
+    assert cover.covers(v[49] + [0.0, 0.0, 0.1] + 0.5 * (a - v[49] - [0.0, 0.0, 0.1]))
+    rng = np.random.default_rng(2)  # and the hull's boundary at random: never off the mesh
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(v)
+    tri = v[hull.simplices]
+    area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    k = rng.choice(len(tri), 3000, p=area / area.sum())
+    s, t = rng.random((2, 3000))
+    flip = s + t > 1.0
+    s[flip], t[flip] = 1.0 - s[flip], 1.0 - t[flip]
+    points = tri[k, 0] + s[:, None] * (tri[k, 1] - tri[k, 0]) + t[:, None] * (tri[k, 2] - tri[k, 0])
+    said = np.array([cover.covers(p) for p in points])
+    gaps = np.array([_to_mesh(tree, p) for p in points])
+    assert said.sum() > 1000 and np.all(gaps[said] <= CONVEX_TOL_M)

@@ -67,6 +67,10 @@ class Cover:
         normals: ``(G, 3)`` the facet groups' outward unit normals, in the frame the cover
             is placed in (the mesh's, or the world's: :meth:`placed`).
         offsets: ``(G,)`` their planes' offsets ``c`` (``n · x + c = 0``) [m].
+        rims: Per group, ``(m (E, 3), c (E,) [m])`` the planes ``m · x + c = 0`` through its
+            polygon's rim edges, perpendicular to it (``m`` unit, outward): the polygon is
+            where they are all at most 0 (a point within ``ON_PLANE_M`` of a group's plane may
+            be off its polygon, on a nearly coplanar facet next to it, far from the mesh).
         whole: Per group: 1 covered whole, 0 not at all, -1 by its grid.
         grids: Per group with a grid: ``(A (2, 3) [1/m], b (2,), status (nu, nv) bool)``: a
             point ``x`` of the plane is in cell ``floor(A x - b)``, covered and trusted where
@@ -76,6 +80,7 @@ class Cover:
     shape: Any
     normals: np.ndarray
     offsets: np.ndarray
+    rims: tuple[tuple[np.ndarray, np.ndarray], ...]
     whole: tuple[int, ...]
     grids: tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, ...]
 
@@ -86,7 +91,8 @@ class Cover:
             None if g is None else (g[0] @ R.T, g[1] + (g[0] @ R.T) @ t, g[2]) for g in self.grids
         )
         offsets = self.offsets - normals @ t
-        return Cover(self.shape, normals, offsets, self.whole, grids)
+        rims = tuple((m @ R.T, c - (m @ R.T) @ t) for m, c in self.rims)
+        return Cover(self.shape, normals, offsets, rims, self.whole, grids)
 
     def covers(self, p: np.ndarray) -> bool:
         """Whether the point ``p`` ``(3,)`` of the hull's boundary (in the cover's frame) is on the mesh."""
@@ -96,16 +102,18 @@ class Cover:
         else:
             near = [g for g, x in enumerate(h.tolist()) if -ON_PLANE_M <= x <= ON_PLANE_M]
         for g in near:
-            kind = self.whole[g]
-            if kind == 1:
-                return True
-            grid = self.grids[g]
-            if grid is not None:
+            if self.whole[g] != 1:
+                grid = self.grids[g]
+                if grid is None:
+                    continue
                 A, b, status = grid
                 x, y = (A @ p - b).tolist()
                 i, j = math.floor(x), math.floor(y)
-                if 0 <= i < status.shape[0] and 0 <= j < status.shape[1] and status[i, j]:
-                    return True
+                if not (0 <= i < status.shape[0] and 0 <= j < status.shape[1] and status[i, j]):
+                    continue
+            m, c = self.rims[g]
+            if max((m @ p + c).tolist()) <= ON_PLANE_M:  # on its polygon
+                return True
         return False
 
 
@@ -149,7 +157,8 @@ def mesh_cover(vertices: np.ndarray, faces: np.ndarray) -> Cover | None:
         grids[g] = _grid(v, mine, seg, planes[g, :3], rim, cells)
     shape = convex_shape(points, triangles)
     normals, offsets = planes[:, :3].copy(), planes[:, 3].copy()
-    return Cover(shape, normals, offsets, tuple(whole), tuple(grids))
+    rims = _rim_planes(v, hull.simplices, group, normals)
+    return Cover(shape, normals, offsets, rims, tuple(whole), tuple(grids))
 
 
 def _on_plane(tri: np.ndarray, planes: np.ndarray) -> np.ndarray:
@@ -257,6 +266,33 @@ def _rim_keys(simplices: np.ndarray, facet_group: np.ndarray, n: int) -> np.ndar
     keys, _ = _edge_keys(simplices, facet_group, n)
     unique, count = np.unique(keys, return_counts=True)
     return unique[count == 1]
+
+
+def _rim_planes(
+    v: np.ndarray, simplices: np.ndarray, facet_group: np.ndarray, normals: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """Per group, the outward planes through its polygon's rim edges (:attr:`Cover.rims`).
+
+    Args:
+        v: ``(V, 3)`` the vertices [m].
+        simplices: ``(S, 3)`` the hull's triangles.
+        facet_group: ``(S,)`` their groups.
+        normals: ``(G, 3)`` the groups' unit normals.
+    """
+    n, groups = int(simplices.max()) + 1, len(normals)  # the keys' base (_lone_edges')
+    keys, e = _lone_edges(simplices, facet_group)
+    g = keys // (n * n)  # each rim edge's group (the keys ascending: by group)
+    centre = np.zeros((groups, 3))  # a point inside each polygon: its triangles' corners' mean
+    np.add.at(centre, facet_group, v[simplices].mean(axis=1))
+    centre /= np.bincount(facet_group, minlength=groups)[:, None]
+    a = v[e[:, 0]]
+    m = np.cross(v[e[:, 1]] - a, normals[g])
+    m /= np.linalg.norm(m, axis=1)[:, None]
+    c = -np.einsum("ij,ij->i", m, a)
+    inward = np.einsum("ij,ij->i", m, centre[g]) + c > 0.0
+    m[inward], c[inward] = -m[inward], -c[inward]
+    cuts = np.searchsorted(g, np.arange(1, groups))
+    return tuple(zip(np.split(m, cuts), np.split(c, cuts), strict=True))
 
 
 def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
