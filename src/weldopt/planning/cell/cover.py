@@ -21,7 +21,9 @@ cuts gets a grid in its plane (cells of about the mesh's triangle size, at most
 :data:`GRID_CELLS` cells in all): a cell no cut comes within the tolerance of is wholly
 covered or wholly not (the same argument in the cell's part of ``Pg``, which is convex), and
 its centre decides which; a cell a cut crosses is not trusted. A query (:meth:`Cover.covers`)
-finds the groups whose plane holds the point and its cell in each.
+finds the groups whose plane holds the point and its cell in each, the point on the group's
+polygon too (a point within :data:`ON_PLANE_M` of a plane reaches ``ON_PLANE_M / sin θ`` beyond
+its polygon on a facet next to it at the angle ``θ``: 0.1 mm at 1 mrad).
 
 Every mistake this could make errs low: where a point is taken as on ``S`` when it is not,
 the distance given is ``H``'s, a lower bound of the surface's, so no collision is missed; where
