@@ -115,3 +115,46 @@ def test_a_point_near_a_nearly_coplanar_facets_plane_is_not_taken_off_that_facet
     said = np.array([cover.covers(p) for p in points])
     gaps = np.array([_to_mesh(tree, p) for p in points])
     assert said.sum() > 1000 and np.all(gaps[said] <= CONVEX_TOL_M)
+
+
+def _fanned_box(slivers: int) -> tuple[np.ndarray, np.ndarray]:
+    """A 1 m x 1 m x 0.1 m box whose top is ``slivers`` triangles fanned from one corner.
+
+    Unmerged (each triangle its own corners, as an STL before the merge): every edge is a cut,
+    the slivers' long edges crossing the top; one corner 1 mm down (not convex).
+    """
+    box = trimesh.creation.box(extents=[1.0, 1.0, 0.1])
+    t = np.linspace(0.0, 1.0, slivers // 2 + 1)
+    rim = np.r_[np.c_[np.full_like(t, 0.5), t - 0.5], np.c_[0.5 - t[1:], np.full_like(t[1:], 0.5)]]
+    rim = np.c_[rim, np.full(len(rim), 0.05)]
+    corner = np.broadcast_to([-0.5, -0.5, 0.05], (len(rim) - 1, 3))
+    top = np.stack([corner, rim[:-1], rim[1:]], axis=1)
+    rest = box.triangles[box.triangles_center[:, 2] < 0.049]
+    v = np.concatenate([top, rest]).reshape(-1, 3)
+    v[0, 2] -= 1e-3
+    return v, np.arange(len(v)).reshape(-1, 3)
+
+
+def test_a_face_of_long_fanned_slivers_gets_its_cover_in_little_time_and_memory() -> None:
+    """Each sliver's box of grid cells was tested cell by cell (its centres, and its edges'
+    cells): 1,500 slivers took 20 s and gigabytes; the work is now the cells they cover."""
+    import time
+    import tracemalloc
+
+    v, f = _fanned_box(1500)
+    tracemalloc.start()
+    start = time.perf_counter()
+    cover = mesh_cover(v, f)
+    seconds = time.perf_counter() - start
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert cover is not None and cover.whole == (-1,) * 6
+    assert seconds < 5.0 and peak < 300e6
+    tree = mesh_tree(v, f)
+    rng = np.random.default_rng(5)
+    points = rng.uniform(-0.5, 0.5, (800, 3)) * [1.0, 1.0, 0.1]
+    points[:400, 2] = 0.05  # on the top (its cells all near a cut: none trusted)
+    points[400:, 1] = -0.5  # on a side (two triangles)
+    said = np.array([cover.covers(p) for p in points])
+    gaps = np.array([_to_mesh(tree, p) for p in points])
+    assert said[400:].sum() > 300 and np.all(gaps[said] <= CONVEX_TOL_M)

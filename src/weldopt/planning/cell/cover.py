@@ -328,36 +328,40 @@ def _grid(
 
 
 def _cells_near(seg: np.ndarray, size: float, shape: np.ndarray, pad: float) -> np.ndarray:
-    """``(N, 2)`` the cells (of side ``size``) within ``pad`` of any 2-D segment ``seg`` ``(C, 2, 2)``."""
-    lo = np.floor((seg.min(axis=1) - pad) / size).astype(np.int64)
-    hi = np.floor((seg.max(axis=1) + pad) / size).astype(np.int64)
-    lo = np.clip(lo, 0, shape - 1)
-    hi = np.clip(hi, 0, shape - 1)
-    span = hi - lo + 1
-    count = span[:, 0] * span[:, 1]
-    short = count <= 4  # a cut within a few cells (a fine mesh's): every cell of its box
-    t = np.repeat(np.flatnonzero(short), count[short])
-    k = np.arange(len(t)) - np.repeat(np.cumsum(count[short]) - count[short], count[short])
-    cells = [np.stack([lo[t, 0] + k // span[t, 1], lo[t, 1] + k % span[t, 1]], axis=1)]
-    for c in np.flatnonzero(~short).tolist():  # a long cut: the cells it passes within pad of
-        ii, jj = np.meshgrid(
-            np.arange(lo[c, 0], hi[c, 0] + 1), np.arange(lo[c, 1], hi[c, 1] + 1), indexing="ij"
-        )
-        box = np.stack([ii.ravel(), jj.ravel()], axis=1)
-        cells.append(box[_box_segment_gap(box * size, size, seg[c, 0], seg[c, 1]) <= pad])
-    return np.concatenate(cells)
+    """``(N, 2)`` cells (of side ``size``) holding every one within ``pad`` of a 2-D segment ``seg`` ``(C, 2, 2)``.
 
-
-def _box_segment_gap(box_lo: np.ndarray, size: float, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(N,)`` a lower bound of the distance from 2-D squares ``box_lo`` ``(N, 2)`` to segment a-b.
-
-    The segment's distance to each square's centre less the square's half-diagonal.
+    Column by column along each segment's longer axis: the cells of a column within ``pad`` of
+    the segment are among those within ``pad`` (in each axis) of its part over the column
+    widened by ``pad``; a few cells a column, so the work is the segments' length in cells (a
+    box of cells a long diagonal cut spans, tested cell by cell, cost 20-50 s for a face of
+    thousands of fanned slivers).
     """
-    centre = box_lo + 0.5 * size
-    ab = b - a
-    t = np.clip((centre - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-    gap = np.linalg.norm(centre - (a + t[:, None] * ab), axis=1)
-    return gap - size * math.sqrt(0.5)
+    steep = np.abs(seg[:, 1, 1] - seg[:, 0, 1]) > np.abs(seg[:, 1, 0] - seg[:, 0, 0])
+    s = np.where(steep[:, None, None], seg[:, :, ::-1], seg) / size  # longer axis first, cells
+    lim = np.where(steep[:, None], shape[::-1], shape)  # (C, 2) the grid in that order
+    p = pad / size
+    a, b = s[:, 0], s[:, 1]
+    x_lo, x_hi = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    i0 = np.clip(np.floor(x_lo - p), 0, lim[:, 0] - 1).astype(np.int64)
+    i1 = np.clip(np.floor(x_hi + p), 0, lim[:, 0] - 1).astype(np.int64)
+    c, i = _ranges(i0, i1)
+    xa, xb = np.maximum(i - p, x_lo[c]), np.minimum(i + 1 + p, x_hi[c])
+    dx = b[c, 0] - a[c, 0]
+    slope = np.where(dx != 0.0, (b[c, 1] - a[c, 1]) / np.where(dx != 0.0, dx, 1.0), 0.0)
+    ya, yb = a[c, 1] + slope * (xa - a[c, 0]), a[c, 1] + slope * (xb - a[c, 0])
+    ya, yb = np.where(dx != 0.0, ya, a[c, 1]), np.where(dx != 0.0, yb, b[c, 1])  # a point
+    j0 = np.clip(np.floor(np.minimum(ya, yb) - p), 0, lim[c, 1] - 1).astype(np.int64)
+    j1 = np.clip(np.floor(np.maximum(ya, yb) + p), 0, lim[c, 1] - 1).astype(np.int64)
+    k, j = _ranges(j0, j1)
+    cells = np.stack([i[k], j], axis=1)
+    return np.where(steep[c[k]][:, None], cells[:, ::-1], cells)
+
+
+def _ranges(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(row, value)``: each ``lo[r]..hi[r]`` (inclusive, ``hi >= lo``) spelt out, with its row."""
+    count = hi - lo + 1
+    row = np.repeat(np.arange(len(lo)), count)
+    return row, lo[row] + np.arange(len(row)) - np.repeat(np.cumsum(count) - count, count)
 
 
 def _centres_covered(
@@ -369,37 +373,40 @@ def _centres_covered(
     size: float,
     shape: np.ndarray,
 ) -> np.ndarray:
-    """``(nu, nv)`` whether each cell's centre lies in one of the triangles ``mine`` (projected)."""
-    tri = np.stack([v[mine] @ u, v[mine] @ w], axis=2) - lo  # (T, 3, 2)
-    i0 = np.clip(np.ceil(tri[:, :, 0].min(axis=1) / size - 0.5), 0, shape[0]).astype(np.int64)
-    i1 = np.clip(np.floor(tri[:, :, 0].max(axis=1) / size - 0.5), -1, shape[0] - 1).astype(np.int64)
-    j0 = np.clip(np.ceil(tri[:, :, 1].min(axis=1) / size - 0.5), 0, shape[1]).astype(np.int64)
-    j1 = np.clip(np.floor(tri[:, :, 1].max(axis=1) / size - 0.5), -1, shape[1] - 1).astype(np.int64)
-    ni, nj = np.maximum(i1 - i0 + 1, 0), np.maximum(j1 - j0 + 1, 0)
-    count = ni * nj
+    """``(nu, nv)`` whether each cell's centre lies in one of the triangles ``mine`` (projected).
+
+    Column by column of centres across each triangle: the centres of a column within it are
+    those between where the column's line enters and leaves it, so the work is the centres
+    covered (each triangle's box of centres, tested one by one, cost 30 s and 11 GB for a face
+    of thousands of slivers fanned from one corner).
+    """
+    tri = (np.stack([v[mine] @ u, v[mine] @ w], axis=2) - lo) / size - 0.5  # centres at integers
+    x, y = tri[:, :, 0], tri[:, :, 1]  # (T, 3)
+    i0 = np.clip(np.ceil(x.min(axis=1)), 0, shape[0]).astype(np.int64)
+    i1 = np.clip(np.floor(x.max(axis=1)), -1, shape[0] - 1).astype(np.int64)
+    some = np.flatnonzero(i1 >= i0)
+    t, i = _ranges(i0[some], i1[some])
+    t = some[t]  # one row per (triangle, column of centres it spans)
+    X = i.astype(float)
+    low, high = np.full(len(t), np.inf), np.full(len(t), -np.inf)
+    for k in range(3):  # where the column's line meets each edge
+        px, py, qx, qy = x[t, k], y[t, k], x[t, (k + 1) % 3], y[t, (k + 1) % 3]
+        dx = qx - px
+        meets = (np.minimum(px, qx) <= X) & (X <= np.maximum(px, qx))
+        s = np.clip((X - px) / np.where(dx != 0.0, dx, 1.0), 0.0, 1.0)
+        at = py + s * (qy - py)
+        a = np.where(dx != 0.0, at, np.minimum(py, qy))  # an edge along the line: both ends
+        b = np.where(dx != 0.0, at, np.maximum(py, qy))
+        low = np.where(meets, np.minimum(low, a), low)
+        high = np.where(meets, np.maximum(high, b), high)
+    eps = 1e-9
+    j0 = np.clip(np.ceil(low - eps), 0, shape[1]).astype(np.int64)
+    j1 = np.clip(np.floor(high + eps), -1, shape[1] - 1).astype(np.int64)
+    some = np.flatnonzero(j1 >= j0)
+    r, j = _ranges(j0[some], j1[some])
     covered = np.zeros(tuple(shape), dtype=bool)
-    if not count.any():
-        return covered
-    t = np.repeat(np.arange(len(tri)), count)  # one row per (triangle, centre in its box)
-    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-    ci = i0[t] + k // np.maximum(nj[t], 1)
-    cj = j0[t] + k % np.maximum(nj[t], 1)
-    p = (np.stack([ci, cj], axis=1) + 0.5) * size
-    A, B, C = tri[t, 0], tri[t, 1], tri[t, 2]
-    d1 = _cross2(B - A, p - A)
-    d2 = _cross2(C - B, p - B)
-    d3 = _cross2(A - C, p - C)
-    eps = 1e-12 * size * size
-    inside = ((d1 >= -eps) & (d2 >= -eps) & (d3 >= -eps)) | (
-        (d1 <= eps) & (d2 <= eps) & (d3 <= eps)
-    )
-    covered[ci[inside], cj[inside]] = True
+    covered[i[some[r]], j] = True
     return covered
-
-
-def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(N,)`` the 2-D cross products of ``a`` and ``b`` ``(N, 2)``."""
-    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def core_gap(
