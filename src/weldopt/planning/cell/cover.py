@@ -21,7 +21,9 @@ cuts gets a grid in its plane (cells of about the mesh's triangle size, at most
 :data:`GRID_CELLS` cells in all): a cell no cut comes within the tolerance of is wholly
 covered or wholly not (the same argument in the cell's part of ``Pg``, which is convex), and
 its centre decides which; a cell a cut crosses is not trusted. A query (:meth:`Cover.covers`)
-finds the groups whose plane holds the point and its cell in each.
+finds the groups whose plane holds the point and its cell in each, the point on the group's
+polygon too (a point within :data:`ON_PLANE_M` of a plane reaches ``ON_PLANE_M / sin θ`` beyond
+its polygon on a facet next to it at the angle ``θ``: 0.1 mm at 1 mrad).
 
 Every mistake this could make errs low: where a point is taken as on ``S`` when it is not,
 the distance given is ``H``'s, a lower bound of the surface's, so no collision is missed; where
@@ -67,6 +69,10 @@ class Cover:
         normals: ``(G, 3)`` the facet groups' outward unit normals, in the frame the cover
             is placed in (the mesh's, or the world's: :meth:`placed`).
         offsets: ``(G,)`` their planes' offsets ``c`` (``n · x + c = 0``) [m].
+        rims: Per group, ``(m (E, 3), c (E,) [m])`` the planes ``m · x + c = 0`` through its
+            polygon's rim edges, perpendicular to it (``m`` unit, outward): the polygon is
+            where they are all at most 0 (a point within ``ON_PLANE_M`` of a group's plane may
+            be off its polygon, on a nearly coplanar facet next to it, far from the mesh).
         whole: Per group: 1 covered whole, 0 not at all, -1 by its grid.
         grids: Per group with a grid: ``(A (2, 3) [1/m], b (2,), status (nu, nv) bool)``: a
             point ``x`` of the plane is in cell ``floor(A x - b)``, covered and trusted where
@@ -76,6 +82,7 @@ class Cover:
     shape: Any
     normals: np.ndarray
     offsets: np.ndarray
+    rims: tuple[tuple[np.ndarray, np.ndarray], ...]
     whole: tuple[int, ...]
     grids: tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, ...]
 
@@ -86,7 +93,8 @@ class Cover:
             None if g is None else (g[0] @ R.T, g[1] + (g[0] @ R.T) @ t, g[2]) for g in self.grids
         )
         offsets = self.offsets - normals @ t
-        return Cover(self.shape, normals, offsets, self.whole, grids)
+        rims = tuple((m @ R.T, c - (m @ R.T) @ t) for m, c in self.rims)
+        return Cover(self.shape, normals, offsets, rims, self.whole, grids)
 
     def covers(self, p: np.ndarray) -> bool:
         """Whether the point ``p`` ``(3,)`` of the hull's boundary (in the cover's frame) is on the mesh."""
@@ -96,16 +104,18 @@ class Cover:
         else:
             near = [g for g, x in enumerate(h.tolist()) if -ON_PLANE_M <= x <= ON_PLANE_M]
         for g in near:
-            kind = self.whole[g]
-            if kind == 1:
-                return True
-            grid = self.grids[g]
-            if grid is not None:
+            if self.whole[g] != 1:
+                grid = self.grids[g]
+                if grid is None:
+                    continue
                 A, b, status = grid
                 x, y = (A @ p - b).tolist()
                 i, j = math.floor(x), math.floor(y)
-                if 0 <= i < status.shape[0] and 0 <= j < status.shape[1] and status[i, j]:
-                    return True
+                if not (0 <= i < status.shape[0] and 0 <= j < status.shape[1] and status[i, j]):
+                    continue
+            m, c = self.rims[g]
+            if max((m @ p + c).tolist()) <= ON_PLANE_M:  # on its polygon
+                return True
         return False
 
 
@@ -149,7 +159,8 @@ def mesh_cover(vertices: np.ndarray, faces: np.ndarray) -> Cover | None:
         grids[g] = _grid(v, mine, seg, planes[g, :3], rim, cells)
     shape = convex_shape(points, triangles)
     normals, offsets = planes[:, :3].copy(), planes[:, 3].copy()
-    return Cover(shape, normals, offsets, tuple(whole), tuple(grids))
+    rims = _rim_planes(v, hull.simplices, group, normals)
+    return Cover(shape, normals, offsets, rims, tuple(whole), tuple(grids))
 
 
 def _on_plane(tri: np.ndarray, planes: np.ndarray) -> np.ndarray:
@@ -259,6 +270,33 @@ def _rim_keys(simplices: np.ndarray, facet_group: np.ndarray, n: int) -> np.ndar
     return unique[count == 1]
 
 
+def _rim_planes(
+    v: np.ndarray, simplices: np.ndarray, facet_group: np.ndarray, normals: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """Per group, the outward planes through its polygon's rim edges (:attr:`Cover.rims`).
+
+    Args:
+        v: ``(V, 3)`` the vertices [m].
+        simplices: ``(S, 3)`` the hull's triangles.
+        facet_group: ``(S,)`` their groups.
+        normals: ``(G, 3)`` the groups' unit normals.
+    """
+    n, groups = int(simplices.max()) + 1, len(normals)  # the keys' base (_lone_edges')
+    keys, e = _lone_edges(simplices, facet_group)
+    g = keys // (n * n)  # each rim edge's group (the keys ascending: by group)
+    centre = np.zeros((groups, 3))  # a point inside each polygon: its triangles' corners' mean
+    np.add.at(centre, facet_group, v[simplices].mean(axis=1))
+    centre /= np.bincount(facet_group, minlength=groups)[:, None]
+    a = v[e[:, 0]]
+    m = np.cross(v[e[:, 1]] - a, normals[g])
+    m /= np.linalg.norm(m, axis=1)[:, None]
+    c = -np.einsum("ij,ij->i", m, a)
+    inward = np.einsum("ij,ij->i", m, centre[g]) + c > 0.0
+    m[inward], c[inward] = -m[inward], -c[inward]
+    cuts = np.searchsorted(g, np.arange(1, groups))
+    return tuple(zip(np.split(m, cuts), np.split(c, cuts), strict=True))
+
+
 def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(N,)`` distances of points ``p`` ``(N, 3)`` to the segment ``a``-``b``."""
     ab = b - a
@@ -290,36 +328,40 @@ def _grid(
 
 
 def _cells_near(seg: np.ndarray, size: float, shape: np.ndarray, pad: float) -> np.ndarray:
-    """``(N, 2)`` the cells (of side ``size``) within ``pad`` of any 2-D segment ``seg`` ``(C, 2, 2)``."""
-    lo = np.floor((seg.min(axis=1) - pad) / size).astype(np.int64)
-    hi = np.floor((seg.max(axis=1) + pad) / size).astype(np.int64)
-    lo = np.clip(lo, 0, shape - 1)
-    hi = np.clip(hi, 0, shape - 1)
-    span = hi - lo + 1
-    count = span[:, 0] * span[:, 1]
-    short = count <= 4  # a cut within a few cells (a fine mesh's): every cell of its box
-    t = np.repeat(np.flatnonzero(short), count[short])
-    k = np.arange(len(t)) - np.repeat(np.cumsum(count[short]) - count[short], count[short])
-    cells = [np.stack([lo[t, 0] + k // span[t, 1], lo[t, 1] + k % span[t, 1]], axis=1)]
-    for c in np.flatnonzero(~short).tolist():  # a long cut: the cells it passes within pad of
-        ii, jj = np.meshgrid(
-            np.arange(lo[c, 0], hi[c, 0] + 1), np.arange(lo[c, 1], hi[c, 1] + 1), indexing="ij"
-        )
-        box = np.stack([ii.ravel(), jj.ravel()], axis=1)
-        cells.append(box[_box_segment_gap(box * size, size, seg[c, 0], seg[c, 1]) <= pad])
-    return np.concatenate(cells)
+    """``(N, 2)`` cells (of side ``size``) holding every one within ``pad`` of a 2-D segment ``seg`` ``(C, 2, 2)``.
 
-
-def _box_segment_gap(box_lo: np.ndarray, size: float, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(N,)`` a lower bound of the distance from 2-D squares ``box_lo`` ``(N, 2)`` to segment a-b.
-
-    The segment's distance to each square's centre less the square's half-diagonal.
+    Column by column along each segment's longer axis: the cells of a column within ``pad`` of
+    the segment are among those within ``pad`` (in each axis) of its part over the column
+    widened by ``pad``; a few cells a column, so the work is the segments' length in cells (a
+    box of cells a long diagonal cut spans, tested cell by cell, cost 20-50 s for a face of
+    thousands of fanned slivers).
     """
-    centre = box_lo + 0.5 * size
-    ab = b - a
-    t = np.clip((centre - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-    gap = np.linalg.norm(centre - (a + t[:, None] * ab), axis=1)
-    return gap - size * math.sqrt(0.5)
+    steep = np.abs(seg[:, 1, 1] - seg[:, 0, 1]) > np.abs(seg[:, 1, 0] - seg[:, 0, 0])
+    s = np.where(steep[:, None, None], seg[:, :, ::-1], seg) / size  # longer axis first, cells
+    lim = np.where(steep[:, None], shape[::-1], shape)  # (C, 2) the grid in that order
+    p = pad / size
+    a, b = s[:, 0], s[:, 1]
+    x_lo, x_hi = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    i0 = np.clip(np.floor(x_lo - p), 0, lim[:, 0] - 1).astype(np.int64)
+    i1 = np.clip(np.floor(x_hi + p), 0, lim[:, 0] - 1).astype(np.int64)
+    c, i = _ranges(i0, i1)
+    xa, xb = np.maximum(i - p, x_lo[c]), np.minimum(i + 1 + p, x_hi[c])
+    dx = b[c, 0] - a[c, 0]
+    slope = np.where(dx != 0.0, (b[c, 1] - a[c, 1]) / np.where(dx != 0.0, dx, 1.0), 0.0)
+    ya, yb = a[c, 1] + slope * (xa - a[c, 0]), a[c, 1] + slope * (xb - a[c, 0])
+    ya, yb = np.where(dx != 0.0, ya, a[c, 1]), np.where(dx != 0.0, yb, b[c, 1])  # a point
+    j0 = np.clip(np.floor(np.minimum(ya, yb) - p), 0, lim[c, 1] - 1).astype(np.int64)
+    j1 = np.clip(np.floor(np.maximum(ya, yb) + p), 0, lim[c, 1] - 1).astype(np.int64)
+    k, j = _ranges(j0, j1)
+    cells = np.stack([i[k], j], axis=1)
+    return np.where(steep[c[k]][:, None], cells[:, ::-1], cells)
+
+
+def _ranges(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(row, value)``: each ``lo[r]..hi[r]`` (inclusive, ``hi >= lo``) spelt out, with its row."""
+    count = hi - lo + 1
+    row = np.repeat(np.arange(len(lo)), count)
+    return row, lo[row] + np.arange(len(row)) - np.repeat(np.cumsum(count) - count, count)
 
 
 def _centres_covered(
@@ -331,37 +373,40 @@ def _centres_covered(
     size: float,
     shape: np.ndarray,
 ) -> np.ndarray:
-    """``(nu, nv)`` whether each cell's centre lies in one of the triangles ``mine`` (projected)."""
-    tri = np.stack([v[mine] @ u, v[mine] @ w], axis=2) - lo  # (T, 3, 2)
-    i0 = np.clip(np.ceil(tri[:, :, 0].min(axis=1) / size - 0.5), 0, shape[0]).astype(np.int64)
-    i1 = np.clip(np.floor(tri[:, :, 0].max(axis=1) / size - 0.5), -1, shape[0] - 1).astype(np.int64)
-    j0 = np.clip(np.ceil(tri[:, :, 1].min(axis=1) / size - 0.5), 0, shape[1]).astype(np.int64)
-    j1 = np.clip(np.floor(tri[:, :, 1].max(axis=1) / size - 0.5), -1, shape[1] - 1).astype(np.int64)
-    ni, nj = np.maximum(i1 - i0 + 1, 0), np.maximum(j1 - j0 + 1, 0)
-    count = ni * nj
+    """``(nu, nv)`` whether each cell's centre lies in one of the triangles ``mine`` (projected).
+
+    Column by column of centres across each triangle: the centres of a column within it are
+    those between where the column's line enters and leaves it, so the work is the centres
+    covered (each triangle's box of centres, tested one by one, cost 30 s and 11 GB for a face
+    of thousands of slivers fanned from one corner).
+    """
+    tri = (np.stack([v[mine] @ u, v[mine] @ w], axis=2) - lo) / size - 0.5  # centres at integers
+    x, y = tri[:, :, 0], tri[:, :, 1]  # (T, 3)
+    i0 = np.clip(np.ceil(x.min(axis=1)), 0, shape[0]).astype(np.int64)
+    i1 = np.clip(np.floor(x.max(axis=1)), -1, shape[0] - 1).astype(np.int64)
+    some = np.flatnonzero(i1 >= i0)
+    t, i = _ranges(i0[some], i1[some])
+    t = some[t]  # one row per (triangle, column of centres it spans)
+    X = i.astype(float)
+    low, high = np.full(len(t), np.inf), np.full(len(t), -np.inf)
+    for k in range(3):  # where the column's line meets each edge
+        px, py, qx, qy = x[t, k], y[t, k], x[t, (k + 1) % 3], y[t, (k + 1) % 3]
+        dx = qx - px
+        meets = (np.minimum(px, qx) <= X) & (X <= np.maximum(px, qx))
+        s = np.clip((X - px) / np.where(dx != 0.0, dx, 1.0), 0.0, 1.0)
+        at = py + s * (qy - py)
+        a = np.where(dx != 0.0, at, np.minimum(py, qy))  # an edge along the line: both ends
+        b = np.where(dx != 0.0, at, np.maximum(py, qy))
+        low = np.where(meets, np.minimum(low, a), low)
+        high = np.where(meets, np.maximum(high, b), high)
+    eps = 1e-9
+    j0 = np.clip(np.ceil(low - eps), 0, shape[1]).astype(np.int64)
+    j1 = np.clip(np.floor(high + eps), -1, shape[1] - 1).astype(np.int64)
+    some = np.flatnonzero(j1 >= j0)
+    r, j = _ranges(j0[some], j1[some])
     covered = np.zeros(tuple(shape), dtype=bool)
-    if not count.any():
-        return covered
-    t = np.repeat(np.arange(len(tri)), count)  # one row per (triangle, centre in its box)
-    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-    ci = i0[t] + k // np.maximum(nj[t], 1)
-    cj = j0[t] + k % np.maximum(nj[t], 1)
-    p = (np.stack([ci, cj], axis=1) + 0.5) * size
-    A, B, C = tri[t, 0], tri[t, 1], tri[t, 2]
-    d1 = _cross2(B - A, p - A)
-    d2 = _cross2(C - B, p - B)
-    d3 = _cross2(A - C, p - C)
-    eps = 1e-12 * size * size
-    inside = ((d1 >= -eps) & (d2 >= -eps) & (d3 >= -eps)) | (
-        (d1 <= eps) & (d2 <= eps) & (d3 <= eps)
-    )
-    covered[ci[inside], cj[inside]] = True
+    covered[i[some[r]], j] = True
     return covered
-
-
-def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(N,)`` the 2-D cross products of ``a`` and ``b`` ``(N, 2)``."""
-    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def core_gap(
