@@ -243,6 +243,35 @@ def test_the_assembled_constraint_jacobian_equals_casadis_and_finite_differences
         np.testing.assert_allclose(A @ d, fd.ravel(), atol=1e-6 * np.abs(fd).max())
 
 
+@pytest.mark.parametrize("formulation", ["euler_zyx", "rotation_matrix", "tool_axis"])
+def test_the_sample_blocks_with_common_subexpressions_are_the_same_floats(formulation, robot):
+    """DERIVATIVE_OPTIONS (cse) merge operations only: each block's every value is the one of
+    the block built without them, bit for bit, at random joints, targets and multipliers."""
+    from weldopt.planning.seam.hessian import _sample_hessian
+    from weldopt.planning.seam.jacobian import _sample_jacobian
+    from weldopt.planning.seam.nlp import _N_PARAMS, _sample_function
+    from weldopt.planning.seam.sample_cache import DERIVATIVE_OPTIONS
+
+    assert DERIVATIVE_OPTIONS == {"cse": True}
+    g1 = _sample_function(robot, formulation)
+    n_p = _N_PARAMS[formulation]
+    rng = np.random.default_rng(7)
+    N = 400
+    q = robot.home[:, None] + rng.uniform(-1.5, 1.5, (6, N))
+    p = rng.standard_normal((n_p, N))
+    lam, diag, band = rng.standard_normal((6, N)), rng.standard_normal(N), rng.standard_normal(N)
+    for build, args in (
+        (_sample_jacobian, (q, p)),
+        (_sample_hessian, (q, p, lam, diag, band)),
+    ):
+        merged, plain = build(g1, n_p, DERIVATIVE_OPTIONS), build(g1, n_p, {})
+        assert merged.n_instructions() < plain.n_instructions()
+        a = np.asarray(merged.map(N)(*args))
+        b = np.asarray(plain.map(N)(*args))
+        assert np.all(np.isfinite(b))
+        assert a.tobytes() == b.tobytes()
+
+
 @pytest.mark.parametrize(
     ("formulation", "slots"),
     [("euler_zyx", 0), ("rotation_matrix", 0), ("tool_axis", 0), ("tool_axis", 2)],

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from weldopt.core.reductions import column_max, row_norms
+from weldopt.core.reductions import column_max, column_min, cross_rows, row_norms
 from weldopt.core.rotations import wrap_angle
 from weldopt.planning.timing.nearest import nearest_two
 
@@ -17,7 +17,7 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_column_max_and_row_norms_are_numpys(seed):
+def test_column_max_column_min_and_row_norms_are_numpys(seed):
     rng = np.random.default_rng(seed)
     for _ in range(20):
         K = int(rng.integers(1, 5000))
@@ -29,6 +29,9 @@ def test_column_max_and_row_norms_are_numpys(seed):
             x[rng.random(x.shape) < 0.01] = np.inf
         assert _same(column_max(x), x.max(axis=0))
         assert _same(column_max(x[::2]), x[::2].max(axis=0))  # a strided view too
+        y = x - np.median(x[np.isfinite(x)]) if np.isfinite(x).any() else x  # signed: margins
+        assert _same(column_min(y), y.min(axis=0))
+        assert _same(column_min(y[::2]), y[::2].min(axis=0))
         v = rng.normal(size=(K, 3)) * 10.0 ** rng.integers(-150, 150)
         v[rng.random(v.shape) < 0.1] = rng.choice([0.0, -0.0])
         if seed % 2:
@@ -36,6 +39,22 @@ def test_column_max_and_row_norms_are_numpys(seed):
         with np.errstate(over="ignore", under="ignore"):
             assert _same(row_norms(v), np.linalg.norm(v, axis=1))
             assert _same(row_norms(v[1:] - v[:-1]), np.linalg.norm(v[1:] - v[:-1], axis=1))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cross_rows_is_numpys_cross(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        K = int(rng.integers(1, 5000))
+        u, v = (
+            rng.normal(size=(K, 3)) * 10.0 ** rng.integers(-100, 100, size=(K, 1)) for _ in "uv"
+        )
+        u[rng.random(u.shape) < 0.1] = rng.choice([0.0, -0.0])
+        v[rng.random(v.shape) < 0.05] = rng.choice([0.0, -0.0, np.inf, -np.inf, np.nan])
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+            assert _same(cross_rows(u, v), np.cross(u, v))
+            assert _same(cross_rows(u[::2], v[::2]), np.cross(u[::2], v[::2]))  # strided views
+            assert cross_rows(u, v).tobytes() == np.cross(u, v).tobytes()  # the zeros' signs too
 
 
 def _path_points(rng, poly, K, noise):
@@ -124,8 +143,47 @@ def test_the_chain_rule_in_place_is_the_broadcast_one():
         want = np.stack(
             [q, d1 * v_, d1 * a_ + d2 * v_**2, d1 * j_ + 3.0 * d2 * v_ * a_ + d3 * v_**3]
         )
-        got = PathTimeLaw.joint_state(law, np.zeros(len(s)))  # type: ignore[arg-type]
+        got = PathTimeLaw.joint_state_at(law, law.st)  # type: ignore[arg-type]
         assert got.tobytes() == want.tobytes()
+
+
+def _profile_alone(prof, tau):
+    """One ruckig profile at local times (weldopt.planning.timing.time_law's rule, DOF by DOF)."""
+    ends = np.cumsum(prof.t)
+    starts = ends - prof.t
+    k = np.clip(np.searchsorted(ends, tau, side="right"), 0, 6)
+    dtau = np.clip(tau - starts[k], 0.0, None)
+    jk, ak, vk, pk = prof.j[k], prof.a[k], prof.v[k], prof.p[k]
+    pos = pk + dtau * (vk + dtau * (ak / 2.0 + dtau * jk / 6.0))
+    vel = vk + dtau * (ak + dtau * jk / 2.0)
+    acc = ak + dtau * jk
+    jerk = jk.copy()
+    done = tau >= ends[-1]
+    pos[done], vel[done], acc[done], jerk[done] = prof.target, 0.0, 0.0, 0.0
+    return np.stack([pos, vel, acc, jerk])
+
+
+def test_a_joint_moves_profiles_evaluated_at_once_are_each_evaluated_alone():
+    from weldopt.kinematics.robot_file import load_robot
+    from weldopt.planning.timing.joint_path import JointPath
+    from weldopt.planning.timing.time_law import joint_move, time_path
+
+    robot = load_robot("simsys6")
+    rng = np.random.default_rng(5)
+    for it in range(30):
+        a = robot.home + rng.normal(scale=0.5, size=6)
+        b = a + rng.normal(scale=rng.choice([1e-3, 0.3, 1.5]), size=6) * (rng.random(6) < 0.8)
+        move = joint_move(a, b, robot.limits, grid=0.004 if it % 2 else None)
+        tau = np.r_[np.sort(rng.uniform(-0.01, move.duration + 0.01, 300)), 0.0, move.duration]
+        ends = [float(x) for p in move._profiles for x in np.cumsum(p.t)]
+        tau = np.r_[tau, ends]  # on the phase boundaries too
+        want = np.stack([_profile_alone(p, tau) for p in move._profiles], axis=-1)
+        assert move.joint_state(tau).tobytes() == want.tobytes()
+    s = np.linspace(0.0, 0.05, 30)
+    path = JointPath(s, robot.home + np.outer(s, rng.normal(size=6)))
+    law = time_path(path, robot.limits, 0.01)
+    tau = np.linspace(-0.1, law.duration + 0.1, 5000)
+    assert law._profile.evaluate(tau).tobytes() == _profile_alone(law._profile, tau).tobytes()
 
 
 def test_the_phase_labels_checked_by_runs_name_every_unknown_one():

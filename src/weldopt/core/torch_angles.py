@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from weldopt.core.reductions import row_norms
+from weldopt.core.reductions import cross_rows, row_norms
 from weldopt.errors import InputError
 
 __all__ = [
@@ -63,7 +63,7 @@ def seam_frame(
         raise InputError(f"sample {k}: the seam runs along the workpiece normal; no seam frame")
     t = t / nt[:, None]
     nn = np.broadcast_to(n, t.shape).copy()
-    return t, np.cross(nn, t), nn
+    return t, cross_rows(nn, t), nn
 
 
 def torch_orientation(

@@ -58,7 +58,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from weldopt.core.reductions import column_max
+from weldopt.core.reductions import column_max, column_min
 from weldopt.core.tolerances import LIMIT_SLACK
 from weldopt.core.workpiece import TORCH_SIDE_TOL, torch_side_violations
 from weldopt.errors import InputError
@@ -271,7 +271,10 @@ def verify_trajectory(
     need_fk = np.any(weld) and (samples is not None or speed is not None) or workpiece is not None
     tcp_max, speed_err, n_steady, seam_err, plane_min = 0.0, None, 0, None, None
     if need_fk:
-        p = (robot.fk(q[:, :6], frame) if tcp is None else np.asarray(tcp))[:, :3, 3]
+        # the positions gathered once: the checks below read them row by row
+        p = np.ascontiguousarray(
+            (robot.fk(q[:, :6], frame) if tcp is None else np.asarray(tcp))[:, :3, 3]
+        )
         v = tcp_speed(p, dt)
         if at_rest_ends:
             v[0] = np.linalg.norm(p[1] - p[0]) / (2.0 * dt)
@@ -298,8 +301,8 @@ def verify_trajectory(
         jerk_ratio=ratios["jerk"],
         position_margin=pos_margin,
         tolerance=tolerance,
-        velocity_consistency=column_max(cons_v),
-        acceleration_consistency=column_max(cons_a),
+        velocity_consistency=cons_v,
+        acceleration_consistency=cons_a,
         tcp_speed_max=tcp_max,
         tcp_speed_error=speed_err,
         steady_samples=n_steady,
@@ -342,9 +345,8 @@ def _limit_ratios(
         floor = noise_floor(q_scale, dt, order)
         allowed = 1.0 + rtol + floor / limit  # (6,)
         tolerance[name] = float((allowed - 1.0).max())
-        peaks = np.argmax(r, axis=0)  # the first largest of each column, as column by column
-        for j in range(q.shape[1]):
-            k = int(peaks[j])
+        for j in np.flatnonzero(ratios[name] > allowed).tolist():  # (a NaN column: none)
+            k = int(np.argmax(r[:, j]))  # the first largest
             if r[k, j] > allowed[j]:
                 sample = int(s3[k]) if order == 3 else k
                 time = float(t3[k]) if order == 3 else float(t[k])
@@ -363,7 +365,7 @@ def _position_margin(
     lo = q - lim.position_lower
     hi = lim.position_upper - q
     margin = np.minimum(lo, hi)
-    pos_margin = margin.min(axis=0)
+    pos_margin = column_min(margin)
     for j in range(q.shape[1]):
         if pos_margin[j] < -POSITION_TOL:
             k = int(np.argmin(margin[:, j]))
@@ -395,23 +397,29 @@ def _consistency(
     at_rest_ends: bool,
     violations: list[Violation],
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The stored ``qd``, ``qdd`` against the differences of ``q`` (over their bounds)."""
+    """The stored ``qd``, ``qdd`` against the differences of ``q``, over their bounds.
+
+    Returns the ``(6,)`` largest of each (appends the violations).
+    """
     q_scale = float(np.abs(q).max())
     qd = np.asarray(trajectory.xd if q.shape[1] > 6 else trajectory.qd, dtype=float)
     qdd = np.asarray(trajectory.xdd if q.shape[1] > 6 else trajectory.qdd, dtype=float)
     interior = slice(None) if at_rest_ends else slice(1, -1)
     bound_v = lim.jerk * dt**2 / 6.0 * (1.0 + rtol) + noise_floor(q_scale, dt, 1)
     bound_a = lim.jerk * dt / 3.0 * (1.0 + rtol) + noise_floor(q_scale, dt, 2)
-    cons_v = np.abs(qd - d1)[interior] / bound_v
-    cons_a = np.abs(qdd - d2)[interior] / bound_a
+    diff_v, diff_a = qd - d1, qdd - d2
+    cons_v = np.abs(diff_v)[interior] / bound_v
+    cons_a = np.abs(diff_a)[interior] / bound_a
     offset = 0 if at_rest_ends else 1
+    peaks = []
     for name, c, diff, bound in (
-        ("velocity_consistency", cons_v, qd - d1, bound_v),
-        ("acceleration_consistency", cons_a, qdd - d2, bound_a),
+        ("velocity_consistency", cons_v, diff_v, bound_v),
+        ("acceleration_consistency", cons_a, diff_a, bound_a),
     ):
-        peaks = np.argmax(c, axis=0)
-        for j in range(q.shape[1]):
-            k = int(peaks[j])
+        peak = column_max(c)
+        peaks.append(peak)
+        for j in np.flatnonzero(peak > 1.0).tolist():  # (a NaN column: none)
+            k = int(np.argmax(c[:, j]))  # the first largest
             if c[k, j] > 1.0:
                 kk = k + offset
                 violations.append(
@@ -425,7 +433,7 @@ def _consistency(
                         float(t[kk]),
                     )
                 )
-    return cons_v, cons_a
+    return peaks[0], peaks[1]
 
 
 def _speed_error(

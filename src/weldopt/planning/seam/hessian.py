@@ -34,11 +34,13 @@ def lagrangian_hessian(
     import casadi as ca
     import numpy as np
 
-    from weldopt.planning.seam.sample_cache import kept
+    from weldopt.planning.seam.sample_cache import DERIVATIVE_OPTIONS, kept
 
     N = X.shape[1]
     n_p = P.shape[0]
-    h1 = kept(("hessian", id(g1), n_p), lambda: _sample_hessian(g1, n_p), pin=g1)
+    h1 = kept(
+        ("hessian", id(g1), n_p), lambda: _sample_hessian(g1, n_p, DERIVATIVE_OPTIONS), pin=g1
+    )
     n_g = nlp["g"].numel()
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", n_g)
@@ -73,11 +75,14 @@ def lagrangian_hessian(
     )
 
 
-def _sample_hessian(g1: casadi.Function, n_p: int) -> casadi.Function:
+def _sample_hessian(
+    g1: casadi.Function, n_p: int, options: dict[str, bool] | None = None
+) -> casadi.Function:
     """One sample's block of the Hessian, as an SX function of ``(q, p, lam, diag, band)``.
 
     Its 27 values: per column, the band entry above the block, then the upper triangle of
-    ``hess(lam . g1(q, p)) + diag I`` down to the diagonal.
+    ``hess(lam . g1(q, p)) + diag I`` down to the diagonal. ``options`` are the Function's
+    (:data:`~weldopt.planning.seam.sample_cache.DERIVATIVE_OPTIONS`).
     """
     import casadi as ca
 
@@ -92,4 +97,6 @@ def _sample_hessian(g1: casadi.Function, n_p: int) -> casadi.Function:
     for j in range(6):
         entries.append(band)
         entries.extend(H[i, j] + (diag if i == j else 0) for i in range(j + 1))
-    return ca.Function("h_sample", [q, p, lam, diag, band], [ca.vertcat(*entries)])
+    return ca.Function(
+        "h_sample", [q, p, lam, diag, band], [ca.vertcat(*entries)], dict(options or {})
+    )

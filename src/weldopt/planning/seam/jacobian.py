@@ -42,17 +42,13 @@ def constraint_jacobian(
     import casadi as ca
     import numpy as np
 
-    from weldopt.planning.seam.sample_cache import kept
+    from weldopt.planning.seam.sample_cache import DERIVATIVE_OPTIONS, kept
 
     N = X.shape[1]
     n_p = P.shape[0]
-
-    def sample_jacobian() -> casadi.Function:
-        q = ca.SX.sym("q", 6)
-        p = ca.SX.sym("p", n_p)
-        return ca.Function("dg_sample", [q, p], [ca.jacobian(g1(q, p), q)])
-
-    j1 = kept(("jacobian", id(g1), n_p), sample_jacobian, pin=g1)
+    j1 = kept(
+        ("jacobian", id(g1), n_p), lambda: _sample_jacobian(g1, n_p, DERIVATIVE_OPTIONS), pin=g1
+    )
     sp1 = j1.sparsity_out(0)
     r1, c1 = (np.asarray(v, dtype=np.int64) for v in sp1.get_triplet())
     blocks = j1.map(N)(X, P)  # (6, 6 N): the samples' blocks side by side, J's pattern each
@@ -85,3 +81,17 @@ def constraint_jacobian(
         ["x", "p"],
         ["g", "jac_g_x"],
     )
+
+
+def _sample_jacobian(
+    g1: casadi.Function, n_p: int, options: dict[str, bool] | None = None
+) -> casadi.Function:
+    """One sample's 6x6 block ``dg/dq`` as an SX function of ``(q, p)``.
+
+    ``options`` are the Function's (:data:`~weldopt.planning.seam.sample_cache.DERIVATIVE_OPTIONS`).
+    """
+    import casadi as ca
+
+    q = ca.SX.sym("q", 6)
+    p = ca.SX.sym("p", n_p)
+    return ca.Function("dg_sample", [q, p], [ca.jacobian(g1(q, p), q)], dict(options or {}))

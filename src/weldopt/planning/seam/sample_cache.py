@@ -17,10 +17,17 @@ import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["kept", "kinematics_key", "CACHE_SIZE"]
+__all__ = ["kept", "kinematics_key", "CACHE_SIZE", "DERIVATIVE_OPTIONS"]
 
 CACHE_SIZE = 32
 """Functions kept per thread (the oldest goes first)."""
+
+DERIVATIVE_OPTIONS = {"cse": True}
+"""The Function options of a sample's Jacobian and Hessian blocks: common subexpressions
+computed once. CasADi merges only identical operations on identical operands, so every output
+is the same float (``tests/test_plan.py``), from 12 % (Jacobian) and 5 % (Hessian) fewer
+instructions. The constraint function itself keeps none: it is what the blocks are
+differentiated from, and merged nodes would sum their adjoints in another order."""
 
 _F = TypeVar("_F")
 _KEPT: dict[tuple, Any] = {}

@@ -517,12 +517,13 @@ def _torch_side(traj: Trajectory, tcp: np.ndarray, workpiece: Workpiece) -> dict
     ``tcp`` is ``(K, 4, 4)``: the seam frame's pose at every sample of ``traj``.
     """
     dist = workpiece.nominal_distance(tcp[:, :3, 3])
+    crossing = torch_side_violations(dist)
     min_dist: dict[str, float] = {}
     for ph in ("approach", "weld", "retract"):
         m = traj.phase == ph
         if np.any(m):
             min_dist[ph] = float(dist[m].min())
-        behind = np.flatnonzero(m & torch_side_violations(dist))
+        behind = np.flatnonzero(m & crossing)
         if ph != "weld" and len(behind):
             k = int(behind[0])
             deepest = float(-dist[behind].min())

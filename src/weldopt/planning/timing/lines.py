@@ -186,15 +186,19 @@ def _follow(
     ``k - 1``'s (the first such branch on a tie). Any point that fails makes the answer None,
     so the choices are found for all points at once: each round re-chooses every point from
     the previous round's choice of its predecessor, until nothing changes. Point ``k``'s
-    choice is final after ``k + 1`` rounds at most (point 0's comes from ``q_start``), so the
-    rounds end, on the choices of the point-by-point rule (a line's points move smoothly: two
-    or three rounds).
+    choice is final after ``k + 1`` rounds at most (point 0's comes from ``q_start``) whatever
+    the first round starts from, so the rounds end, on the choices of the point-by-point rule.
+    They start from each point's solution nearest ``q_start``: a line's points move smoothly,
+    so that is already every point's choice but where the branch changes, and two rounds end
+    (from branch 0 everywhere, each round fixed one more point: ~25 rounds on the bundled lines).
     """
     n = len(q)
     if not bool(np.all(valid.any(axis=1))):
         return None
     rows = np.arange(n)
-    pick = np.zeros(n, dtype=np.intp)
+    jump = np.abs(q - np.asarray(q_start)[None, None, :]).max(axis=2)  # (n, 8)
+    jump[~valid] = np.inf
+    pick = np.argmin(jump, axis=1)
     for _ in range(n + 1):
         prev = np.vstack([np.asarray(q_start)[None], q[rows[:-1], pick[:-1]]])  # (n, 6)
         jump = np.abs(q - prev[:, None, :]).max(axis=2)  # (n, 8)

@@ -107,11 +107,21 @@ class SegmentTiming:
 
 @dataclass(frozen=True)
 class Piece:
-    """A timeline segment: its summary, its joint state at local times, its seam arc length."""
+    """A timeline segment: its summary, and its joint state and seam arc length at local times.
+
+    ``evaluate(tau)`` gives, at local times ``tau`` ``(K,)`` [s], the joint state ``(4, K, 6)``
+    (``q``, ``qd``, ``qdd``, ``qddd``) and the seam arc length reached ``(K,)`` [m].
+    """
 
     info: SegmentTiming
-    evaluate: Callable[[np.ndarray], np.ndarray]  # local time (K,) -> (4, K, 6)
-    seam_s: Callable[[np.ndarray], np.ndarray]  # local time (K,) -> seam arc length (K,) [m]
+    evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def _at_s(
+    state: Callable[[np.ndarray], np.ndarray], s: float
+) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """``evaluate`` of a piece off the seam's progress: the joint state, the arc length ``s``."""
+    return lambda tau: (state(tau), np.full(len(tau), s))
 
 
 def hold_piece(
@@ -127,17 +137,12 @@ def hold_piece(
     """A rest at ``q`` from ``t0`` to ``t1`` [s] (a dwell, a corner stop), seam arc length ``s``."""
     qh = np.array(q, dtype=float)
 
-    def evaluate(tau: np.ndarray) -> np.ndarray:
+    def state(tau: np.ndarray) -> np.ndarray:
         out = np.zeros((4, len(tau), len(qh)))
         out[0] = qh
         return out
 
-    """A rest at ``q`` from ``t0`` to ``t1`` [s] (a dwell, a corner stop)."""
-    return Piece(
-        SegmentTiming(name, "hold", phase, arc_on, t0, t1, gas_on=gas_on),
-        evaluate,
-        lambda tau: np.full(len(tau), s),
-    )
+    return Piece(SegmentTiming(name, "hold", phase, arc_on, t0, t1, gas_on=gas_on), _at_s(state, s))
 
 
 def law_piece(
@@ -147,10 +152,14 @@ def law_piece(
     arc_on: bool,
     t0: float,
     law: PathTimeLaw,
-    seam_s: Callable[[np.ndarray], np.ndarray],
+    seam_s: float | None,
     **extra: Any,
 ) -> Piece:
-    """A segment timed by ``law`` from ``t0`` [s] (a line or a seam piece)."""
+    """A segment timed by ``law`` from ``t0`` [s] (a line or a seam piece).
+
+    ``seam_s``: the seam arc length held during the segment [m] (a line), or ``None`` for a
+    seam piece, whose law's parameter is the arc length (evaluated once for both).
+    """
     cruise = None if law.cruise is None else (t0 + law.cruise[0], t0 + law.cruise[1])
     if kind == "seam" and not law.cruise_reached:
         cruise = None
@@ -166,12 +175,14 @@ def law_piece(
         law.bounds,
         **extra,
     )
-    return Piece(info, law.joint_state, seam_s)
+    if seam_s is not None:
+        return Piece(info, _at_s(law.joint_state, seam_s))
 
+    def evaluate(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        st = law.s_state(tau)
+        return law.joint_state_at(st), st[0]
 
-def _const(s: float) -> Callable[[np.ndarray], np.ndarray]:
-    """Seam arc length held at ``s`` [m] whatever the local time."""
-    return lambda tau: np.full(len(tau), s)
+    return Piece(info, evaluate)
 
 
 def build_timeline(
@@ -225,10 +236,10 @@ def build_timeline(
         info = SegmentTiming(
             "move to stand-off", "joint_move", "approach", False, t, t + move_in.duration
         )
-        timeline.append(Piece(info, move_in.joint_state, _const(float(s_path[0]))))
+        timeline.append(Piece(info, _at_s(move_in.joint_state, float(s_path[0]))))
         t = on_grid(t + move_in.duration)
     timeline.append(
-        law_piece("approach line", "line", "approach", False, t, law_in, _const(float(s_path[0])))
+        law_piece("approach line", "line", "approach", False, t, law_in, float(s_path[0]))
     )
     t = on_grid(t + law_in.duration)
     if preflow > 0.0:
@@ -245,7 +256,6 @@ def build_timeline(
     for n, law in enumerate(seam_laws):
         i0 = law.path.first_sample
         i1 = i0 + len(law.path.s) - 1
-        seam_s = (lambda lw: lambda tau: lw.s_state(tau)[0])(law)
         turn = law.path.label.startswith("corner turn")  # the torch turns at rest at a corner
         arc = corner_arc or not turn
         timeline.append(
@@ -256,7 +266,7 @@ def build_timeline(
                 arc,
                 t,
                 law,
-                seam_s,
+                None,
                 first_sample=i0,
                 last_sample=i1,
                 **({} if arc else {"gas_on": True}),
@@ -283,11 +293,11 @@ def build_timeline(
             t1 = grid_up(t + rest)
             timeline.append(hold_piece(name, "weld", False, t, t1, q_path[-1], s_end, gas_on=True))
             t = t1
-    timeline.append(law_piece("retract line", "line", "retract", False, t, law_out, _const(s_end)))
+    timeline.append(law_piece("retract line", "line", "retract", False, t, law_out, s_end))
     t = on_grid(t + law_out.duration)
     if move_out.duration > 0.0:
         info = SegmentTiming("move home", "joint_move", "retract", False, t, t + move_out.duration)
-        timeline.append(Piece(info, move_out.joint_state, _const(s_end)))
+        timeline.append(Piece(info, _at_s(move_out.joint_state, s_end)))
         t = on_grid(t + move_out.duration)
     return timeline, t
 
@@ -352,8 +362,7 @@ def sample_timeline(timeline: list[Piece], t: float, dt: float, q_home: np.ndarr
         present.append(i)
         info = piece.info
         tau = np.clip(tk[m] - info.t_start, 0.0, info.duration)
-        state[:, m] = piece.evaluate(tau)
-        s_traj[m] = piece.seam_s(tau)
+        state[:, m], s_traj[m] = piece.evaluate(tau)
     # the labels by piece, indexed by each sample's piece (the text width: the present labels')
     slot = np.zeros(len(timeline), dtype=np.intp)
     slot[present] = np.arange(len(present))

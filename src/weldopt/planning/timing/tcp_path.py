@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from weldopt.core.reductions import row_norms
+from weldopt.core.reductions import cross_rows, row_norms
 
 __all__ = [
     "tcp_speed",
@@ -93,7 +93,7 @@ def tcp_speed(p: np.ndarray, dt: float) -> np.ndarray:
     a = row_norms(ab)
     b = row_norms(p[2:] - p[1:-1])
     c = row_norms(ac)
-    area2 = row_norms(np.cross(ab, ac))  # twice the area
+    area2 = row_norms(cross_rows(ab, ac))  # twice the area
     arc = c.copy()
     curved = area2 > 1e-12 * np.maximum(c, 1e-300) ** 2
     if np.any(curved):

@@ -20,6 +20,7 @@ which the Python ``at_time`` does not return. Every ruckig failure becomes a
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -89,22 +90,7 @@ class _Profile:
 
     def evaluate(self, tau: np.ndarray) -> np.ndarray:
         """``(4, K)``: position, velocity, acceleration, jerk at local times ``tau`` [s]."""
-        ends = np.cumsum(self.t)
-        starts = ends - self.t
-        k = np.clip(np.searchsorted(ends, tau, side="right"), 0, 6)
-        # skip zero-length phases: searchsorted on ends picks the first phase not yet finished
-        dtau = np.clip(tau - starts[k], 0.0, None)
-        jk = self.j[k]
-        ak = self.a[k]
-        vk = self.v[k]
-        pk = self.p[k]
-        pos = pk + dtau * (vk + dtau * (ak / 2.0 + dtau * jk / 6.0))
-        vel = vk + dtau * (ak + dtau * jk / 2.0)
-        acc = ak + dtau * jk
-        jerk = jk.copy()
-        done = tau >= ends[-1]
-        pos[done], vel[done], acc[done], jerk[done] = self.target, 0.0, 0.0, 0.0
-        return np.stack([pos, vel, acc, jerk])
+        return _evaluate_profiles((self,), tau)[:, 0]
 
     def peak_velocity(self) -> float:
         """Largest ``|velocity|`` over the profile (phase ends and interior extrema)."""
@@ -115,6 +101,34 @@ class _Profile:
                 if 0.0 < tz < self.t[i]:
                     vals.append(abs(self.v[i] + self.a[i] * tz + 0.5 * self.j[i] * tz * tz))
         return float(max(vals))
+
+
+def _evaluate_profiles(profiles: Sequence[_Profile], tau: np.ndarray) -> np.ndarray:
+    """``(4, n, K)``: position, velocity, acceleration, jerk of ``n`` profiles at ``tau`` [s].
+
+    Each profile's phase at each time is its own; the arithmetic is elementwise, so every
+    profile's values are those of evaluating it alone (one pass for a joint move's six DOFs
+    instead of six).
+    """
+    t = np.array([p.t for p in profiles])  # (n, 7)
+    ends = np.cumsum(t, axis=1)
+    starts = ends - t
+    # skip zero-length phases: searchsorted on ends picks the first phase not yet finished
+    k = np.clip(np.array([np.searchsorted(e, tau, side="right") for e in ends]), 0, 6)
+    rows = np.arange(len(profiles))[:, None]
+    dtau = np.clip(tau - starts[rows, k], 0.0, None)
+    jk = np.array([p.j for p in profiles])[rows, k]
+    ak = np.array([p.a for p in profiles])[rows, k]
+    vk = np.array([p.v for p in profiles])[rows, k]
+    pk = np.array([p.p for p in profiles])[rows, k]
+    pos = pk + dtau * (vk + dtau * (ak / 2.0 + dtau * jk / 6.0))
+    vel = vk + dtau * (ak + dtau * jk / 2.0)
+    acc = ak + dtau * jk
+    jerk = jk.copy()
+    done = tau >= ends[:, -1:]
+    pos = np.where(done, np.array([[p.target] for p in profiles]), pos)
+    vel[done], acc[done], jerk[done] = 0.0, 0.0, 0.0
+    return np.stack([pos, vel, acc, jerk])
 
 
 def _ruckig_failure(what: str, code: int, detail: str = "") -> SolverFailed:
@@ -266,7 +280,11 @@ class PathTimeLaw:
 
     def joint_state(self, tau: np.ndarray) -> np.ndarray:
         """``(4, K, 6)``: ``q``, ``qd``, ``qdd``, ``qddd`` at local times ``tau`` [s]."""
-        s, v, a, j = self.s_state(tau)
+        return self.joint_state_at(self.s_state(tau))
+
+    def joint_state_at(self, st: np.ndarray) -> np.ndarray:
+        """:meth:`joint_state` from the law's state ``st`` ``(4, K)`` (:meth:`s_state`)."""
+        s, v, a, j = st
         q = self.path(s, 0)
         d1, d2, d3 = self.path(s, 1), self.path(s, 2), self.path(s, 3)
         # The chain rule, each product as (K, d) * (K, 1) broadcasting would do it but on the
@@ -448,7 +466,7 @@ class JointMove:
     def joint_state(self, tau: np.ndarray) -> np.ndarray:
         """``(4, K, 6)``: ``q``, ``qd``, ``qdd``, ``qddd`` at local times ``tau`` [s]."""
         tau = np.asarray(tau, dtype=float)
-        return np.stack([p.evaluate(tau) for p in self._profiles], axis=-1)
+        return np.ascontiguousarray(np.moveaxis(_evaluate_profiles(self._profiles, tau), 1, 2))
 
 
 def joint_move(
