@@ -256,10 +256,11 @@ def fk_mdh_batch(
     """
     q = np.asarray(q, dtype=float)
     R, p = fk_mdh_columns(rows, np.ascontiguousarray(q.T), T_6_tcp)
-    out = np.zeros((q.shape[0], 4, 4))
+    out = np.empty((q.shape[0], 4, 4))  # every entry set below (no 1.4 MB of zeros first)
     for i in range(3):
         for j in range(3):
             out[:, i, j] = R[i][j]
         out[:, i, 3] = p[i]
+    out[:, 3, :3] = 0.0
     out[:, 3, 3] = 1.0
     return out

@@ -252,7 +252,12 @@ def verify_weld(
         raise InputError(
             f"tcp must be ({len(t)}, 4, 4), the poses of the samples; got {np.shape(tcp)}"
         )
-    T = robot.fk(np.asarray(trajectory.q)[idx], frame) if tcp is None else np.asarray(tcp)[idx]
+    if tcp is None:
+        T = robot.fk(np.asarray(trajectory.q)[idx], frame)
+    elif len(idx) and idx[-1] - idx[0] + 1 == len(idx):  # one run of samples: no copy
+        T = np.asarray(tcp)[idx[0] : idx[-1] + 1]
+    else:
+        T = np.asarray(tcp)[idx]
     P = T[:, :3, 3]
     s, tang, foot = seam_progress(seam, P)
     ang_all = np.degrees(work_travel_of(T[:, :3, :3], tang, normal))  # (N, 2) work, travel

@@ -343,8 +343,9 @@ def sample_timeline(timeline: list[Piece], t: float, dt: float, q_home: np.ndarr
     tk = np.arange(n_steps + 1) * dt
     starts = np.array([p.info.t_start for p in timeline])
     which = np.clip(np.searchsorted(starts, tk + 1e-9 * dt, side="right") - 1, 0, len(timeline) - 1)
-    state = np.zeros((4, len(tk), len(q_home)))
-    s_traj = np.zeros(len(tk))
+    # every sample belongs to one piece, which writes its state and arc length
+    state = np.empty((4, len(tk), len(q_home)))
+    s_traj = np.empty(len(tk))
     # the samples of piece i: which == i, a run of the grid when the starts are in order
     ordered = bool(np.all(which[1:] >= which[:-1]))
     present: list[int] = []  # the pieces that have samples
