@@ -532,6 +532,32 @@ def test_the_embedded_clusters_workers_run_without_malloc_trimming_and_quiet_mon
             assert got[f"distributed.{k}"] == "1s"
 
 
+def test_the_embedded_cluster_serves_no_dashboard_and_takes_no_fixed_port() -> None:
+    """Another program (or another study's cluster) on Dask's dashboard port 8787: the embedded
+    cluster warns nothing ('Port 8787 is already in use' on stderr, before): its scheduler's
+    HTTP server (which distributed always starts) takes a free port."""
+    import socket
+    import warnings
+
+    from weldopt.study.runner import local_cluster
+
+    held = socket.socket()
+    held.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        held.bind(("127.0.0.1", 8787))
+        held.listen()
+    except OSError:  # already taken by someone else: the same situation
+        pass
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            with local_cluster(1) as cluster:
+                port = cluster.scheduler_info["services"]["dashboard"]  # its HTTP server's
+    finally:
+        held.close()
+    assert not [w for w in caught if "8787" in str(w.message)] and port != 8787
+
+
 def test_ctrl_c_in_the_terminal_stops_the_study_with_one_line_and_keeps_what_finished(
     tmp_path: Path,
 ) -> None:

@@ -277,7 +277,11 @@ def local_cluster(n_workers: int) -> Iterator[Any]:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # no dashboard; the scheduler's HTTP server (it always starts one) on a free
+                # port: with None it takes 8787, and another study's cluster there made
+                # distributed warn on stderr ("Port 8787 is already in use")
+                dashboard_address="127.0.0.1:0",
+                scheduler_kwargs={"dashboard": False},
                 silence_logs=logging.ERROR,
             ) as cluster,
             Client(cluster, set_as_default=False) as client,
