@@ -147,19 +147,21 @@ def mesh_cover(vertices: np.ndarray, faces: np.ndarray) -> Cover | None:
     cells = max(float(facet_area.sum()) / GRID_CELLS, 1e-18) ** 0.5  # one cell's side [m]
     whole = [0] * len(planes)
     grids: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = [None] * len(planes)
+    # each polygon's rim: the edges of one of its hull triangles only, by group
+    rim_keys, rim_edges = _lone_edges(hull.simplices, group, len(v))
+    rim_group = rim_keys // (len(v) * len(v))  # ascending: the keys lead with the group
+    ends = np.searchsorted(rim_group, np.arange(len(planes) + 1))
+    rim = [v[rim_edges[ends[g] : ends[g + 1]]] for g in range(len(planes))]  # (R, 2, 3) each
     held = on >= 0
-    cuts = _cuts(f[held], on[held], v, planes[:, :3], hull.simplices, group)
+    cuts = _cuts(f[held], on[held], v, planes[:, :3], rim_keys, rim)
     for g in np.unique(on[held]).tolist():
         whole[g] = 1  # no cut: covered whole
     for g, seg in cuts.items():
-        mine = f[on == g]
-        own = hull.simplices[group == g]
-        rim = v[_lone_edges(own, np.zeros(len(own), dtype=np.int64))[1]]  # (R, 2, 3)
         whole[g] = -1
-        grids[g] = _grid(v, mine, seg, planes[g, :3], rim, cells)
+        grids[g] = _grid(v, f[on == g], seg, planes[g, :3], rim[g], cells)
     shape = convex_shape(points, triangles)
     normals, offsets = planes[:, :3].copy(), planes[:, 3].copy()
-    rims = _rim_planes(v, hull.simplices, group, normals)
+    rims = _rim_planes(v, rim_edges, rim_group, hull.simplices, group, normals)
     return Cover(shape, normals, offsets, rims, tuple(whole), tuple(grids))
 
 
@@ -197,9 +199,11 @@ def _edge_keys(tris: np.ndarray, grp: np.ndarray, n: int) -> tuple[np.ndarray, n
     return (np.repeat(grp, 3) * n + e[:, 0]) * n + e[:, 1], e
 
 
-def _lone_edges(tris: np.ndarray, grp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(keys, vertex pairs (E, 2))`` of the edges in one triangle only of their group."""
-    n = int(tris.max()) + 1 if len(tris) else 1
+def _lone_edges(tris: np.ndarray, grp: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(keys ascending, vertex pairs (E, 2))`` of the edges in one triangle only of their group.
+
+    The keys as :func:`_edge_keys`' over ``n`` vertices.
+    """
     keys, e = _edge_keys(tris, grp, n)
     _, first, count = np.unique(keys, return_index=True, return_counts=True)
     lone = first[count == 1]
@@ -211,8 +215,8 @@ def _cuts(
     grp: np.ndarray,
     v: np.ndarray,
     normals: np.ndarray,
-    simplices: np.ndarray,
-    facet_group: np.ndarray,
+    rim_keys: np.ndarray,
+    rim: list[np.ndarray],
 ) -> dict[int, np.ndarray]:
     """Per group, ``(C, 2, 3)`` its covering triangles' edges bounding their union inside its polygon.
 
@@ -227,8 +231,8 @@ def _cuts(
         grp: ``(T,)`` that group.
         v: ``(V, 3)`` the vertices.
         normals: ``(G, 3)`` the groups' normals.
-        simplices: ``(S, 3)`` the hull's triangles.
-        facet_group: ``(S,)`` their groups.
+        rim_keys: The rim edges' keys (:func:`_lone_edges` over ``V`` vertices).
+        rim: Per group, ``(R, 2, 3)`` its rim's segments.
     """
     n = len(v)
     third = np.concatenate([tris[:, [2]], tris[:, [0]], tris[:, [1]]], axis=1).ravel()
@@ -245,16 +249,13 @@ def _cuts(
     two = count == 2
     inside[two] = side[order[first[two]]] * side[order[first[two] + 1]] < 0.0
     border = order[first[~inside]]
-    rim_keys = _rim_keys(simplices, facet_group, n)
     border = border[~np.isin(keys[border], rim_keys)]  # a rim edge itself
     out: dict[int, np.ndarray] = {}
     for g in np.unique(g_e[border]).tolist():
         mine = border[g_e[border] == g]
         seg = np.stack([v[e[mine, 0]], v[e[mine, 1]]], axis=1)  # (E, 2, 3)
-        own = simplices[facet_group == g]
-        _, rim = _lone_edges(own, np.zeros(len(own), dtype=np.int64))
         along = np.zeros(len(seg), dtype=bool)
-        for r0, r1 in v[rim]:  # an edge along a rim segment
+        for r0, r1 in rim[g]:  # an edge along a rim segment
             along |= (_to_segment(seg[:, 0], r0, r1) <= CONVEX_TOL_M) & (
                 _to_segment(seg[:, 1], r0, r1) <= CONVEX_TOL_M
             )
@@ -263,27 +264,25 @@ def _cuts(
     return out
 
 
-def _rim_keys(simplices: np.ndarray, facet_group: np.ndarray, n: int) -> np.ndarray:
-    """The keys (as :func:`_edge_keys`, over ``n`` vertices) of every group polygon's rim edges."""
-    keys, _ = _edge_keys(simplices, facet_group, n)
-    unique, count = np.unique(keys, return_counts=True)
-    return unique[count == 1]
-
-
 def _rim_planes(
-    v: np.ndarray, simplices: np.ndarray, facet_group: np.ndarray, normals: np.ndarray
+    v: np.ndarray,
+    e: np.ndarray,
+    g: np.ndarray,
+    simplices: np.ndarray,
+    facet_group: np.ndarray,
+    normals: np.ndarray,
 ) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """Per group, the outward planes through its polygon's rim edges (:attr:`Cover.rims`).
 
     Args:
         v: ``(V, 3)`` the vertices [m].
+        e: ``(E, 2)`` the rim edges' vertex pairs, by group.
+        g: ``(E,)`` their groups, ascending.
         simplices: ``(S, 3)`` the hull's triangles.
         facet_group: ``(S,)`` their groups.
         normals: ``(G, 3)`` the groups' unit normals.
     """
-    n, groups = int(simplices.max()) + 1, len(normals)  # the keys' base (_lone_edges')
-    keys, e = _lone_edges(simplices, facet_group)
-    g = keys // (n * n)  # each rim edge's group (the keys ascending: by group)
+    groups = len(normals)
     centre = np.zeros((groups, 3))  # a point inside each polygon: its triangles' corners' mean
     np.add.at(centre, facet_group, v[simplices].mean(axis=1))
     centre /= np.bincount(facet_group, minlength=groups)[:, None]
