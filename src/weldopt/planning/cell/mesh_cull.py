@@ -319,7 +319,7 @@ class MeshCull:
         import pinocchio as pin
 
         every = self.data_results
-        proxies = [every[i] for i in self.proxies.tolist()]
+        proxies = self.read[len(self.plain) :]  # the mesh pairs' proxies' results
         pairs, data, gm = self.pairs.tolist(), self.data, self.gm
         ready = [a not in self._pending and b not in self._pending for a, b in self._sides]
         bound = self.cells_bound
