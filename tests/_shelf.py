@@ -81,3 +81,16 @@ def fd_gradient(model, x: np.ndarray, p: int, h: float = 1e-6) -> np.ndarray:  #
             for e in np.eye(len(x))
         ]
     )
+
+
+def point_to_mesh(tree, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
+    """coal's distance from the point ``p`` to a mesh's tree (a degenerate triangle's)."""
+    import coal
+
+    from weldopt.planning.cell.swept import swept_core
+
+    core = swept_core(coal.Sphere(0.0))
+    assert core is not None
+    tf = coal.Transform3s(np.eye(3), np.asarray(p, dtype=float))
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    return float(coal.distance(core.tree, tf, tree, coal.Transform3s(), request, result))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from _shelf import fd_gradient, near_shelf, shelf_body, shelf_mesh
+from _shelf import fd_gradient, near_shelf, point_to_mesh, shelf_body, shelf_mesh
 
 from weldopt import load_robot
 from weldopt.planning.cell import mesh_cull
@@ -26,19 +26,6 @@ from weldopt.planning.cell.swept import swept_core, swept_gap
 @pytest.fixture(scope="module")
 def robot():  # type: ignore[no-untyped-def]
     return load_robot("kuka_kr10r1420")
-
-
-def _to_mesh(tree, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
-    """coal's distance from the point ``p`` to the mesh's tree (a degenerate triangle's)."""
-    import coal
-
-    core = swept_core(coal.Sphere(0.0))
-    assert core is not None
-    result = coal.DistanceResult()
-    tf = coal.Transform3s(np.eye(3), np.asarray(p, dtype=float))
-    return float(
-        coal.distance(core.tree, tf, tree, coal.Transform3s(), coal.DistanceRequest(), result)
-    )
 
 
 def _on_hull(lo: np.ndarray, hi: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -85,7 +72,7 @@ def test_the_cover_says_which_hull_points_are_on_the_mesh(
     on_hull = (height.max(axis=0) <= 1e-12) & (np.abs(height).min(axis=0) <= 1e-12)
     points = points[on_hull]  # the L's box: only the points of its hull's boundary
     said = np.array([cover.covers(p) for p in points])
-    gaps = np.array([_to_mesh(tree, p) for p in points])
+    gaps = np.array([point_to_mesh(tree, p) for p in points])
     assert np.all(gaps[said] <= CONVEX_TOL_M)  # never a point off the mesh (the errors err low)
     on_mesh = gaps <= 1e-9
     assert said.sum() >= 0.9 * on_mesh.sum()  # and most of those on it

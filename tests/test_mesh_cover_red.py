@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
-from _shelf import near_shelf, shelf_body
+from _shelf import near_shelf, point_to_mesh, shelf_body
 
 from weldopt import load_robot
 from weldopt.planning.cell import mesh_cull
@@ -21,23 +21,11 @@ from weldopt.planning.cell.collision import build_collision_model
 from weldopt.planning.cell.convex import CONVEX_TOL_M, convex_hull, qhull
 from weldopt.planning.cell.cover import mesh_cover
 from weldopt.planning.cell.mesh_cull import mesh_tree
-from weldopt.planning.cell.swept import swept_core
 
 
 @pytest.fixture(scope="module")
 def robot():  # type: ignore[no-untyped-def]
     return load_robot("kuka_kr10r1420")
-
-
-def _to_mesh(tree, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
-    """coal's distance from the point ``p`` to the mesh's tree."""
-    import coal
-
-    core = swept_core(coal.Sphere(0.0))
-    assert core is not None
-    tf = coal.Transform3s(np.eye(3), np.asarray(p, dtype=float))
-    request, result = coal.DistanceRequest(), coal.DistanceResult()
-    return float(coal.distance(core.tree, tf, tree, coal.Transform3s(), request, result))
 
 
 @pytest.mark.parametrize("sections", [256, 300])
@@ -98,7 +86,7 @@ def test_a_point_near_a_nearly_coplanar_facets_plane_is_not_taken_off_that_facet
     across = (b - a) / np.linalg.norm(b - a)
     for e in (1e-5, 3e-5, 1e-4):
         p = a + e * across
-        assert _to_mesh(tree, p) > 0.9 * e  # off the mesh
+        assert point_to_mesh(tree, p) > 0.9 * e  # off the mesh
         assert not cover.covers(p) and not cover.covers(b - e * across)
     assert cover.covers(v[49] + [0.0, 0.0, 0.1] + 0.5 * (a - v[49] - [0.0, 0.0, 0.1]))
     rng = np.random.default_rng(2)  # and the hull's boundary at random: never off the mesh
@@ -113,7 +101,7 @@ def test_a_point_near_a_nearly_coplanar_facets_plane_is_not_taken_off_that_facet
     s[flip], t[flip] = 1.0 - s[flip], 1.0 - t[flip]
     points = tri[k, 0] + s[:, None] * (tri[k, 1] - tri[k, 0]) + t[:, None] * (tri[k, 2] - tri[k, 0])
     said = np.array([cover.covers(p) for p in points])
-    gaps = np.array([_to_mesh(tree, p) for p in points])
+    gaps = np.array([point_to_mesh(tree, p) for p in points])
     assert said.sum() > 1000 and np.all(gaps[said] <= CONVEX_TOL_M)
 
 
@@ -154,5 +142,5 @@ def test_a_face_of_long_fanned_slivers_gets_its_cover_in_bounded_memory() -> Non
     points[:400, 2] = 0.05  # on the top (its cells all near a cut: none trusted)
     points[400:, 1] = -0.5  # on a side (two triangles)
     said = np.array([cover.covers(p) for p in points])
-    gaps = np.array([_to_mesh(tree, p) for p in points])
+    gaps = np.array([point_to_mesh(tree, p) for p in points])
     assert said[400:].sum() > 300 and np.all(gaps[said] <= CONVEX_TOL_M)
